@@ -304,7 +304,7 @@ pub fn from_certificate(
     mut certificate: Vec<(Option<String>, usize, f64)>,
 ) -> Infeasibility {
     certificate.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()).then(a.1.cmp(&b.1)));
-    let conflicting = certificate
+    let conflicting: Vec<String> = certificate
         .into_iter()
         .map(|(label, i, w)| match label {
             Some(l) => format!("{l} (weight {w:.3e})"),
@@ -319,7 +319,13 @@ pub fn from_certificate(
             family: ConstraintFamily::Row(l.family),
             constraint: l.to_string(),
             field: None,
-            reason: "no trajectory of the skill satisfies this row together with the others".into(),
+            reason: if conflicting.is_empty() {
+                // A certificate of the row alone: its coefficients vanish (e.g. a row on
+                // the acceleration at 2T, where every plan is at rest) and its bound fails.
+                "no trajectory of the skill satisfies this row, whatever the others: it does not depend on the plan at this time and its bound fails".into()
+            } else {
+                "no trajectory of the skill satisfies this row together with the others".into()
+            },
             conflicting,
             source: Source::Certificate,
         },

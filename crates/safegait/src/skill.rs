@@ -66,6 +66,18 @@ pub struct Formulation {
     pub via_mode: ViaMode,
     /// Where rows are imposed.
     pub constraint_times: ConstraintTimes,
+    /// End at rest exactly: every basis function has zero velocity and acceleration at
+    /// `2T` ([`KernelBasis::restricted`]), so every plan has `dc(2T) = ddc(2T) = 0`.
+    ///
+    /// Not in the paper, where rest at `2T` is only the velocity and acceleration part of
+    /// the last desired point (eqs. 36, 41). Near the longest and most diagonal steps that
+    /// point cannot be met in full (the CoM cannot come to rest exactly over `d^{i+1}` with
+    /// the CoP inside the next sole), and the near-hard desired point then gave way in
+    /// velocity as well as in position: 1 % of random requests inside the limits ended at
+    /// 1.0-1.9 mm/s. With rest built into the basis only the position gives way, and the
+    /// plan stops where the dynamics allow, inside the support (README method notes). It
+    /// also removes 2 of the `r` coefficients per axis, so the QP is smaller.
+    pub terminal_rest: bool,
 }
 
 impl Formulation {
@@ -78,6 +90,7 @@ impl Formulation {
             desired_variance: 1e-6,
             via_mode: ViaMode::Append,
             constraint_times: ConstraintTimes::Reference,
+            terminal_rest: false,
         }
     }
 
@@ -91,6 +104,7 @@ impl Formulation {
             desired_variance: 1e-10,
             via_mode: ViaMode::Replace,
             constraint_times: ConstraintTimes::Dense,
+            terminal_rest: true,
         }
     }
 
@@ -246,7 +260,10 @@ impl Skill {
         }
         centers.sort_by(f64::total_cmp);
         let kernel = GaussianKernel::new(config.kmp.h);
-        let basis = KernelBasis::new(kernel, &centers, config.kmp.rank_tolerance)?;
+        let mut basis = KernelBasis::new(kernel, &centers, config.kmp.rank_tolerance)?;
+        if formulation.terminal_rest {
+            basis = basis.restricted(dtimes[3], &[1, 2])?;
+        }
         let r = basis.rank();
         let n = 3 * r;
 

@@ -89,6 +89,8 @@ impl Levers {
             } else {
                 ConstraintTimes::Reference
             },
+            // Rest at 2T held exactly belongs with the near-hard desired points.
+            terminal_rest: self.l3_hard_desired,
         }
     }
 }

@@ -295,14 +295,20 @@ mod qp {
     /// suboptimality; Clarabel's objective at most `1e-8` (relative) above GI's, and GI's no
     /// worse than Clarabel's up to Clarabel's constraint violation priced at GI's multipliers.
     fn compare_with_reference(pr: &Problem, x_tol: f64) -> Comparison {
-        compare_with_reference_tol(pr, x_tol, 1e-8)
+        compare_with_reference_tol(pr, x_tol, 1e-8, 1e-9)
     }
 
     /// [`compare_with_reference`] with a given tolerance on Clarabel's objective excess
     /// (which depends on Clarabel's accuracy only: GI's own optimality is the KKT check).
-    fn compare_with_reference_tol(pr: &Problem, x_tol: f64, obj_tol: f64) -> Comparison {
+    /// `kkt_tol` bounds GI's scaled KKT residuals.
+    fn compare_with_reference_tol(
+        pr: &Problem,
+        x_tol: f64,
+        obj_tol: f64,
+        kkt_tol: f64,
+    ) -> Comparison {
         let gi = solve_gi(pr).expect("GI solves a feasible problem");
-        assert_kkt(pr, &gi.x, &gi.y, &gi.y_eq, 1e-9);
+        assert_kkt(pr, &gi.x, &gi.y, &gi.y_eq, kkt_tol);
         let cl = match solve_reference(&pr.h, &pr.f, &pr.a, &pr.b, pr.eq()) {
             Ok(cl) => cl,
             // Clarabel can fail on feasible problems without a strictly feasible point (the
@@ -536,8 +542,10 @@ mod qp {
             m in 1usize..=40,
         ) {
             let pr = near_duplicate_problem(seed, n, m);
-            // Clarabel itself is only accurate to ~1e-8 in the objective on these rows.
-            compare_with_reference_tol(&pr, 1e-6, 1e-6);
+            // Clarabel itself is only accurate to ~1e-8 in the objective on these rows. GI
+            // takes a copy independent by less than 1e-8 (`DEPENDENCE_REL_TOL`) as a
+            // consequence of its original, which leaves residuals up to ~1e-8 (scaled).
+            compare_with_reference_tol(&pr, 1e-6, 1e-6, 1e-7);
         }
 
         #[test]
@@ -691,6 +699,44 @@ mod qp {
         let empty = DMatrix::zeros(0, 2);
         let cl = solve_reference(&h, &[-2.0, -1.0], &empty, &[], None).unwrap();
         assert!(max_diff(&cl.x, &out) < 1e-8);
+    }
+
+    #[test]
+    fn rounding_level_rows_are_constants_not_directions() {
+        // min 1/2 |x|^2 - (1, 1)'x with x1 >= 0.5 and a row whose coefficients are rounding
+        // noise (1e-17): as a condition it reads 0 >= b.
+        let h = DMatrix::identity(2, 2);
+        let qp = DenseQp::new(&h).unwrap();
+        let f = [-1.0, -1.0];
+        // Satisfied (b < 0): ignored, the optimum is the unconstrained one, finite.
+        let mut s = ActiveSetSolver::new(&qp, &f, GiSettings::default());
+        s.add_row(&[1.0, 0.0], 0.5);
+        s.add_row(&[1e-17, -1e-17], -1e-3);
+        s.solve().unwrap();
+        assert!(max_diff(s.x(), &[1.0, 1.0]) < 1e-14, "{:?}", s.x());
+        // Violated (b > 0): infeasible, certified by the row alone; before the guard the
+        // solver stepped by b / |a|^2 = 5e30 along it and returned that point.
+        let mut s = ActiveSetSolver::new(&qp, &f, GiSettings::default());
+        s.add_row(&[1.0, 0.0], 0.5);
+        let zero = s.add_row(&[1e-17, -1e-17], 1e-3);
+        match s.solve() {
+            Err(QpError::Infeasible {
+                violated_row,
+                certificate,
+            }) => {
+                assert_eq!(violated_row, zero);
+                assert_eq!(certificate, vec![(zero, 1.0)]);
+            }
+            other => panic!("expected Infeasible, got {other:?}"),
+        }
+        // The same as an equality 0 = b.
+        let mut s = ActiveSetSolver::new(&qp, &f, GiSettings::default());
+        s.add_row(&[1.0, 0.0], 0.5);
+        let zero = s.add_equality(&[1e-17, 1e-17], -2e-3);
+        assert!(matches!(
+            s.solve(),
+            Err(QpError::Infeasible { violated_row, .. }) if violated_row == zero
+        ));
     }
 
     #[test]
@@ -1203,14 +1249,14 @@ mod qp {
             };
             let cond = 10f64.powf(g.range(0.0, 10.0));
             let pr = random_problem(&mut g, n, m, p, cond);
-            count(compare_with_reference_tol(&pr, 1e-6, 1e-6));
+            count(compare_with_reference_tol(&pr, 1e-6, 1e-6, 1e-9));
         }
         for seed in 0..1000u64 {
             let mut g = Gen(seed ^ 0x1234);
             let n = 2 + g.below(30);
             let m = 1 + g.below(50);
             let pr = near_duplicate_problem(seed, n, m);
-            count(compare_with_reference_tol(&pr, 1e-6, 1e-6));
+            count(compare_with_reference_tol(&pr, 1e-6, 1e-6, 1e-7));
         }
         for seed in 0..40u64 {
             let mut g = Gen(seed ^ 0x77);

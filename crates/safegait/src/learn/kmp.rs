@@ -56,6 +56,11 @@ pub struct KernelBasis {
     /// contiguous rows: the basis tables of a skill are most of its learning time.
     m_rows: Vec<f64>,
     eigenvalues: Vec<f64>,
+    /// Of a [`KernelBasis::restricted`] basis: the time and the derivative orders that are
+    /// zero there. Evaluation returns exact zeros for them: computed, they are the rounding
+    /// left of a cancellation between large terms (up to ~1e-10 of the typical value),
+    /// and a constraint row built from them would look like a direction to the QP.
+    zero_at: Option<(f64, Vec<usize>)>,
 }
 
 impl KernelBasis {
@@ -127,6 +132,80 @@ impl KernelBasis {
             m,
             m_rows,
             eigenvalues: kept.iter().map(|&k| eig.eigenvalues[k]).collect(),
+            zero_at: None,
+        })
+    }
+
+    /// The subspace of this basis whose functions have zero derivatives of the orders in
+    /// `derivatives` (each 0, 1 or 2) at time `t`, with an orthonormal basis of its own.
+    ///
+    /// With `C` the `k x r` values `d^d/dt^d b_j(t)`, the new functions are `N^T b` for an
+    /// orthonormal basis `N` (`r x (r - k)`) of the null space of `C`, so they stay
+    /// orthonormal in the kernel's norm (`||w||^2 = z^T z` still holds) and every trajectory
+    /// of the new basis satisfies the `k` conditions exactly, whatever its coefficients.
+    /// `N` comes from the eigenvectors of the projector `I - C^T (C C^T)^{-1} C`.
+    ///
+    /// # Errors
+    /// `Unusable` if the conditions are dependent or leave no function.
+    pub fn restricted(&self, t: f64, derivatives: &[usize]) -> Result<Self, LearnError> {
+        let r = self.rank();
+        let k = derivatives.len();
+        if derivatives.iter().any(|&d| d > 2) || k >= r || self.zero_at.is_some() {
+            return Err(LearnError::Unusable(format!(
+                "cannot restrict a rank-{r} basis by derivatives {derivatives:?}"
+            )));
+        }
+        let bv = self.eval(t);
+        let c = DMatrix::from_fn(k, r, |i, j| bv[derivatives[i] * r + j]);
+        let cct = &c * c.transpose();
+        let inv = cct.clone().try_inverse().filter(|_| {
+            let e = cct.symmetric_eigenvalues();
+            let (lo, hi) = e
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
+            lo > 1e-12 * hi
+        });
+        let Some(inv) = inv else {
+            return Err(LearnError::Unusable(format!(
+                "the conditions at t = {t} s on derivatives {derivatives:?} are dependent"
+            )));
+        };
+        let proj = DMatrix::identity(r, r) - c.transpose() * inv * &c;
+        let proj = (&proj + proj.transpose()) * 0.5;
+        let eig = proj.symmetric_eigen();
+        // The eigenvalue-1 eigenvectors in index order, signs fixed (byte-stable outputs).
+        let keep: Vec<usize> = (0..r).filter(|&i| eig.eigenvalues[i] > 0.5).collect();
+        if keep.len() != r - k {
+            return Err(LearnError::Unusable(format!(
+                "restricting the basis at t = {t} s left {} functions, expected {}",
+                keep.len(),
+                r - k
+            )));
+        }
+        let mut nmat = DMatrix::zeros(r, keep.len());
+        for (col, &i) in keep.iter().enumerate() {
+            let v = eig.eigenvectors.column(i);
+            let imax = v.iamax();
+            let sign = if v[imax] < 0.0 { -1.0 } else { 1.0 };
+            for row in 0..r {
+                nmat[(row, col)] = sign * v[row];
+            }
+        }
+        let m = &self.m * nmat;
+        let (rows, cols) = m.shape();
+        let mut m_rows = vec![0.0; rows * cols];
+        for row in 0..rows {
+            for col in 0..cols {
+                m_rows[row * cols + col] = m[(row, col)];
+            }
+        }
+        Ok(KernelBasis {
+            kernel: self.kernel,
+            centers: self.centers.clone(),
+            m,
+            m_rows,
+            eigenvalues: self.eigenvalues.clone(),
+            zero_at: Some((t, derivatives.to_vec())),
         })
     }
 
@@ -150,7 +229,8 @@ impl KernelBasis {
         &self.centers
     }
 
-    /// Kept eigenvalues of the scalar Gram matrix, descending.
+    /// Kept eigenvalues of the scalar Gram matrix, descending (of the unrestricted basis
+    /// for a [`KernelBasis::restricted`] one).
     pub fn eigenvalues(&self) -> &[f64] {
         &self.eigenvalues
     }
@@ -175,6 +255,13 @@ impl KernelBasis {
                         *o += kv * mv;
                     }
                 }
+            }
+        }
+        if let Some((t0, ds)) = &self.zero_at
+            && (t - t0).abs() <= 1e-12 * t0.abs().max(1.0)
+        {
+            for &d in ds {
+                out[d * r..(d + 1) * r].iter_mut().for_each(|v| *v = 0.0);
             }
         }
     }

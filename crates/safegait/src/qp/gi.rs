@@ -63,12 +63,27 @@ const INACTIVE: usize = usize::MAX;
 
 /// A row is treated as linearly dependent on the active rows when the part of it that the
 /// active rows cannot express (in the `H^{-1}` metric) is below this fraction of its whole.
-/// Below it, `R` would become so ill-conditioned that the multipliers lose all accuracy.
-const DEPENDENCE_REL_TOL: f64 = 1e-11;
+///
+/// Taking such a row as independent makes `R` ill-conditioned and moves `x` by its
+/// violation over that fraction. At 1e-11 an infeasible plan (friction 0.005,
+/// `tests/hardening.rs`) reached an active set of 81 rows with `|x| = 1.5e16`, where every
+/// rounding floor is so large that violated rows look redundant, and the solver returned
+/// that point instead of the certificate. A row independent by less than 1e-8 is one that no
+/// plan of physical size can satisfy by moving out of the span of the others; as dependent
+/// it gets a dual step, after which GI drops a blocking row, folds it in as redundant
+/// (leaving a residual of that relative size, far below the planner's margins) or
+/// certifies infeasibility.
+const DEPENDENCE_REL_TOL: f64 = 1e-8;
 
 /// Multiple of the machine epsilon used for rounding-level floors (dependence test and
 /// violation floor), see [`ActiveSetSolver::solve`].
 const ROUNDING_FACTOR: f64 = 64.0 * f64::EPSILON;
+
+/// A row whose norm is below this fraction of the largest row norm is a constant condition
+/// `0 >= b` written with rounding-level coefficients (e.g. a row on the acceleration at a
+/// time where every basis function has zero acceleration). Taking a step along it would
+/// move `x` by `b / |a|^2`, so a violated one is reported infeasible instead.
+const ZERO_ROW_REL: f64 = 1e-10;
 
 /// A strictly convex QP's fixed Hessian, factorised once.
 ///
@@ -294,6 +309,8 @@ pub struct ActiveSetSolver<'a> {
     b: Vec<f64>,
     is_eq: Vec<bool>,
     norms: Vec<f64>,
+    /// Largest entry of `norms`.
+    max_norm: f64,
     /// Position of each row in the active set, or `INACTIVE`.
     pos: Vec<usize>,
 
@@ -339,6 +356,7 @@ impl<'a> ActiveSetSolver<'a> {
             b: Vec::new(),
             is_eq: Vec::new(),
             norms: Vec::new(),
+            max_norm: 0.0,
             pos: Vec::new(),
             x: vec![0.0; n],
             j: qp.j0.clone(),
@@ -368,6 +386,7 @@ impl<'a> ActiveSetSolver<'a> {
         self.b.clear();
         self.is_eq.clear();
         self.norms.clear();
+        self.max_norm = 0.0;
         self.pos.clear();
         self.redundant_at.clear();
         self.version = self.version.wrapping_add(1);
@@ -426,8 +445,9 @@ impl<'a> ActiveSetSolver<'a> {
             self.b.push(b);
         }
         let row = &self.a[idx * n..(idx + 1) * n];
-        self.norms
-            .push(row.iter().map(|v| v * v).sum::<f64>().sqrt());
+        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        self.max_norm = self.max_norm.max(norm);
+        self.norms.push(norm);
         self.is_eq.push(is_eq);
         self.pos.push(INACTIVE);
         self.redundant_at.push(u64::MAX);
@@ -591,6 +611,16 @@ impl<'a> ActiveSetSolver<'a> {
                 });
             };
             refined = false;
+            if self.norms[p] <= ZERO_ROW_REL * self.max_norm {
+                // `0 >= b_p` (or `0 = b_p`) with `|b_p| > tol`: the row alone, weighted by the
+                // sign of `b_p`, is a Farkas certificate.
+                let err = QpError::Infeasible {
+                    violated_row: p,
+                    certificate: vec![(p, self.b[p].signum())],
+                };
+                self.infeasible = Some(err.clone());
+                return Err(err);
+            }
             if iters >= self.settings.max_iterations {
                 return Err(QpError::MaxIterations { iterations: iters });
             }
@@ -716,6 +746,21 @@ impl<'a> ActiveSetSolver<'a> {
             let viol = if self.is_eq[i] { s.abs() } else { -s };
             max_viol = max_viol.max(viol);
             if self.pos[i] != INACTIVE || self.redundant_at[i] == self.version {
+                continue;
+            }
+            if self.norms[i] <= ZERO_ROW_REL * self.max_norm {
+                // A constant condition: judged by its bound alone, not by `a_i^T x`, which
+                // is rounding noise times `x`.
+                let b = self.b[i];
+                let broken = if self.is_eq[i] {
+                    b.abs() > tol
+                } else {
+                    b > tol
+                };
+                if broken && best_score < f64::INFINITY {
+                    best_score = f64::INFINITY;
+                    best = Some(i);
+                }
                 continue;
             }
             let floor = ROUNDING_FACTOR * (self.norms[i] * xnorm + self.b[i].abs());
