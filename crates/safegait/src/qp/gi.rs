@@ -985,8 +985,26 @@ impl<'a> ActiveSetSolver<'a> {
     }
 }
 
+/// `a^T b` with four running sums (combined as `(s0 + s1) + (s2 + s3)` plus the tail):
+/// one sum in sequence waits for each addition to finish, four keep the SIMD units busy.
+/// A fixed order all the same, so the result does not depend on the machine.
+#[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for l in 0..4 {
+            s[l] += x[l] * y[l];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += x * y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3]) + tail
 }
 
 /// `[J_a, J_b] <- [c J_a + s J_b, -s J_a + c J_b]` for columns `a`, `b` of a column-major
