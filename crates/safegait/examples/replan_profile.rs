@@ -1,8 +1,11 @@
-//! Warm Task 2 replans for profiling (`valgrind --tool=callgrind`); prints medians.
+//! Warm Task 2 replans for profiling; prints medians of time, stages and counts.
+//!
 //! `replan_profile N [coarse_stride warm_neighbours neighbours_dense neighbours_coarse]`.
+//! Instruction counts of the replans alone (learning and the request set excluded):
+//! `valgrind --tool=callgrind --toggle-collect='*replay*' target/release/examples/replan_profile 100`.
 use safegait::bench::{self, Summary};
 use safegait::footsteps::Task;
-use safegait::planner::PlannerSettings;
+use safegait::planner::{PlanRequest, Planner, PlannerSettings};
 use safegait::robot::Robot;
 use safegait::skill::{Formulation, LearnConfig, Skill};
 use std::time::Instant;
@@ -31,30 +34,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let requests = bench::replan_requests(&robot, &skill, Task::Task2, n, 1);
     let mut planner = skill.planner(settings);
-    let (mut t, mut ev, mut co, mut de, mut it, mut q, mut g) =
-        (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
-    for req in &requests {
+    replay(&mut planner, &requests)
+}
+
+/// The measured part: one warm planner through every request.
+#[inline(never)]
+fn replay(
+    planner: &mut Planner<'_>,
+    requests: &[PlanRequest],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut cols: [Vec<f64>; 7] = Default::default();
+    for req in requests {
         let t0 = Instant::now();
         let p = planner.plan(req)?;
-        t.push(t0.elapsed().as_secs_f64() * 1e3);
         let r = &p.report;
-        ev.push(r.qp.evaluations as f64);
-        co.push(r.qp.coarse_scans as f64);
-        de.push(r.qp.dense_scans as f64);
-        it.push(r.qp.iterations as f64);
-        q.push(r.timing_ms.stages.qp);
-        g.push(r.timing_ms.stages.generation);
+        let values = [
+            t0.elapsed().as_secs_f64() * 1e3,
+            r.timing_ms.stages.qp,
+            r.timing_ms.stages.generation,
+            r.qp.evaluations as f64,
+            r.qp.coarse_scans as f64,
+            r.qp.dense_scans as f64,
+            r.qp.iterations as f64,
+        ];
+        for (c, v) in cols.iter_mut().zip(values) {
+            c.push(v);
+        }
     }
-    let m = |v: &[f64]| Summary::of(v).median;
+    let m: Vec<f64> = cols.iter().map(|c| Summary::of(c).median).collect();
     println!(
         "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} dense {} iterations {}",
-        m(&t),
-        m(&q),
-        m(&g),
-        m(&ev),
-        m(&co),
-        m(&de),
-        m(&it)
+        m[0], m[1], m[2], m[3], m[4], m[5], m[6]
     );
     Ok(())
 }
