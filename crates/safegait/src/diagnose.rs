@@ -228,6 +228,59 @@ pub fn check_reach(robot: &Robot, f: &Footholds) -> Result<(), Box<Infeasibility
     Ok(())
 }
 
+/// The capturable state nearest to `state` by a change of CoM velocity only, for a state
+/// whose DCM lies outside the capture region at `t = 0` ([`check_state`]): each violated
+/// DCM row `g^T eta >= c` (eqs. 19, 26; the DCM is `c + dc/omega`) is met, with 1e-6 m to
+/// spare, by the least change of the velocity along that row's velocity coefficients;
+/// repeated while a row is violated (the x and y rows are independent, the omega variants of
+/// one axis are met by the larger of their changes). Returns the new state, the largest DCM
+/// shift (m) and the labels of the rows that needed it; `None` when a height row is violated
+/// (no velocity change can fix that) or the rows do not hold after a few passes.
+pub fn nearest_capturable_state(
+    cons: &Constraints,
+    state: &Eta,
+) -> Option<(Eta, f64, Vec<String>)> {
+    let rows: Vec<_> = cons
+        .rows(0.0)
+        .into_iter()
+        .filter(|r| matches!(r.label.family, Family::Dcm | Family::Vertical))
+        .collect();
+    let mut out = *state;
+    let mut shift: f64 = 0.0;
+    let mut moved = Vec::new();
+    for _ in 0..8 {
+        let mut clean = true;
+        for row in &rows {
+            let slack = row.slack(&out);
+            if !slack.is_finite() {
+                return None;
+            }
+            if slack >= -STATE_TOL {
+                continue;
+            }
+            clean = false;
+            let gv: f64 = (3..6).map(|k| row.g[k] * row.g[k]).sum();
+            if row.label.family != Family::Dcm || gv <= 0.0 {
+                return None;
+            }
+            // Slack after the change: slack + alpha |g_v|^2 = 1e-6 (m, in DCM units).
+            let alpha = (1e-6 - slack) / gv;
+            for k in 3..6 {
+                out[k] += alpha * row.g[k];
+            }
+            shift = shift.max(1e-6 - slack);
+            let name = row.label.to_string();
+            if !moved.contains(&name) {
+                moved.push(name);
+            }
+        }
+        if clean {
+            return Some((out, shift, moved));
+        }
+    }
+    None
+}
+
 /// A current state (world frame) that violates a DCM or height row at `t = 0` is not
 /// capturable: no plan that starts at it keeps those rows. `cons` are the plan's rows in the
 /// same frame as `state`. Rows that involve the acceleration (CoP, omega, friction) are not
@@ -347,6 +400,48 @@ pub fn from_certificate(
 mod tests {
     use super::*;
     use crate::footsteps::Task;
+
+    #[test]
+    fn a_pushed_state_is_moved_to_the_nearest_capturable_one_by_its_velocity() {
+        let r = Robot::walker2();
+        let f = Task::Task1.footholds(&r);
+        let cons = Constraints::new(&r, &f, ConstraintSpec::safegait());
+        // At rest between the feet, then pushed forward and sideways hard enough that the
+        // DCM leaves the first double support's region.
+        let mut state = Eta::zeros();
+        state[0] = (f.previous.x + f.current.x) / 2.0;
+        state[1] = (f.previous.y + f.current.y) / 2.0;
+        state[2] = f.current.z + r.nominal_com_height_m;
+        assert!(check_state(&cons, &state).is_ok());
+        state[3] = 1.2;
+        state[4] = -0.9;
+        assert!(check_state(&cons, &state).is_err());
+        let (near, shift, rows) = nearest_capturable_state(&cons, &state).unwrap();
+        assert!(check_state(&cons, &near).is_ok(), "{near:?}");
+        assert!(!rows.is_empty() && rows.iter().all(|l| l.starts_with("dcm/ds1/")));
+        // Only the horizontal velocity moves, and toward less speed.
+        for k in [0, 1, 2, 5, 6, 7, 8] {
+            assert_eq!(near[k], state[k], "component {k}");
+        }
+        assert!(near[3] < state[3] && near[4] > state[4]);
+        // Least change: stopping short of it (per axis) is not capturable.
+        for axis in [3, 4] {
+            let mut short = near;
+            short[axis] = state[axis] + 0.99 * (near[axis] - state[axis]);
+            assert!(check_state(&cons, &short).is_err(), "axis {axis}");
+        }
+        // The DCM shift: the velocity change over omega, up to the largest omega bound.
+        let dv = (near[3] - state[3]).abs().max((near[4] - state[4]).abs());
+        let (wlo, whi) = (r.omega_per_s.min, r.omega_per_s.max);
+        assert!(
+            shift <= dv / wlo + 1e-9 && shift >= dv / whi - 1e-9,
+            "{shift} {dv}"
+        );
+        // A height outside the limits cannot be fixed by the velocity.
+        let mut low = state;
+        low[2] = f.current.z + r.height_m.min - 0.05;
+        assert!(nearest_capturable_state(&cons, &low).is_none());
+    }
 
     #[test]
     fn reach_failures_name_step_phase_time_and_family() {

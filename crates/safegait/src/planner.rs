@@ -43,6 +43,14 @@ pub struct PlannerSettings {
     pub max_rounds: usize,
     /// Largest position error (m) at t = 0 accepted when a current state is given.
     pub initial_state_tol_m: f64,
+    /// A current state whose DCM lies outside the capture region at `t = 0` (the phase-one
+    /// check) is, instead of refused, moved to the nearest capturable state by a change of
+    /// its CoM velocity only ([`diagnose::nearest_capturable_state`]), planned from, and
+    /// returned as [`PlanError::NotCapturable`] with the plan and `error_m` the DCM shift.
+    /// Off by default (a request that cannot be kept is an error); the walk turns it on, as
+    /// a pushed robot must still act on the closest safe plan rather than on the plan it
+    /// was pushed off.
+    pub project_uncapturable_state: bool,
     /// Safety margin of rows in metres (DCM, CoP, height) when rows are imposed on the dense
     /// grid: the QP holds `g^T eta >= c + margin` at the 1 ms times so that the trajectory
     /// *between* them stays inside the true row too (a sampled row can only bulge by
@@ -82,6 +90,7 @@ impl Default for PlannerSettings {
             verify_tol: 1e-6,
             max_rounds: 60,
             initial_state_tol_m: 1e-3,
+            project_uncapturable_state: false,
             margin_length_m: 1e-6,
             margin_accel_mps2: 1e-3,
             coarse_stride: 5,
@@ -361,7 +370,8 @@ pub enum PlanError {
     /// the state violates the constraints at t = 0 (it is not capturable as modelled).
     #[error("the current state is not capturable: the closest safe plan starts {error_m:.4} m away from it; binding at t = 0: {}", binding.join("; "))]
     NotCapturable {
-        /// Position distance between the state and the plan at t = 0 (m).
+        /// Position distance between the state and the plan at t = 0 (m); for a projected
+        /// state ([`PlannerSettings::project_uncapturable_state`]) the DCM shift (m).
         error_m: f64,
         /// Rows active near t = 0.
         binding: Vec<String>,
@@ -649,11 +659,18 @@ pub(crate) struct Prepared {
     pub(crate) desired_mu: [Eta; 4],
     pub(crate) spec: ConstraintSpec,
     pub(crate) cons: Constraints,
+    /// The DCM shift (m) and rows of a projected initial state
+    /// ([`PlannerSettings::project_uncapturable_state`]).
+    pub(crate) projected: Option<(f64, Vec<String>)>,
 }
 
 /// Check a request and set up its canonical-frame problem (Section VI desired points and the
 /// constraints of Sections IV-V on the canonical footholds).
-pub(crate) fn prepare(skill: &Skill, request: &PlanRequest) -> Result<Prepared, PlanError> {
+pub(crate) fn prepare(
+    skill: &Skill,
+    request: &PlanRequest,
+    project_state: bool,
+) -> Result<Prepared, PlanError> {
     let robot = &skill.robot;
     let world = request.footholds;
     diagnose::check_reach(robot, &world).map_err(PlanError::Infeasible)?;
@@ -681,15 +698,24 @@ pub(crate) fn prepare(skill: &Skill, request: &PlanRequest) -> Result<Prepared, 
     }
     let frame = Frame::of(&world);
     let canon_f = frame.footholds_to_canonical(&world);
-    let canon_state = request.initial_state.map(|s| frame.to_canonical(&s));
-    let desired_c = desired_points_with_heights(robot, &canon_f, heights, canon_state.as_ref());
-    let desired_mu = desired_c.map(|d| d.eta);
+    let mut canon_state = request.initial_state.map(|s| frame.to_canonical(&s));
     let spec = skill.formulation.constraints.clone();
     let cons = Constraints::new(robot, &canon_f, spec.clone());
-    if let Some(state) = &canon_state {
+    let mut projected = None;
+    if let Some(state) = &mut canon_state {
         // Phase one: a state outside the rows at t = 0 cannot start any safe plan.
-        diagnose::check_state(&cons, state).map_err(PlanError::Infeasible)?;
+        if let Err(e) = diagnose::check_state(&cons, state) {
+            match diagnose::nearest_capturable_state(&cons, state) {
+                Some((near, shift, rows)) if project_state => {
+                    *state = near;
+                    projected = Some((shift, rows));
+                }
+                _ => return Err(PlanError::Infeasible(e)),
+            }
+        }
     }
+    let desired_c = desired_points_with_heights(robot, &canon_f, heights, canon_state.as_ref());
+    let desired_mu = desired_c.map(|d| d.eta);
     Ok(Prepared {
         world,
         frame,
@@ -697,6 +723,7 @@ pub(crate) fn prepare(skill: &Skill, request: &PlanRequest) -> Result<Prepared, 
         desired_mu,
         spec,
         cons,
+        projected,
     })
 }
 
@@ -785,7 +812,8 @@ impl<'s> Planner<'s> {
             desired_mu,
             spec,
             cons,
-        } = prepare(skill, request)?;
+            projected,
+        } = prepare(skill, request, settings.project_uncapturable_state)?;
         let compiled = CompiledRows::new(&cons);
         let s = &mut self.scratch;
         skill.linear_term(&desired_mu, &mut s.f);
@@ -1150,6 +1178,15 @@ impl<'s> Planner<'s> {
                     plan: Box::new(plan),
                 });
             }
+        }
+        if let Some((shift, rows)) = projected
+            && plan.report.verified
+        {
+            return Err(PlanError::NotCapturable {
+                error_m: shift,
+                binding: rows,
+                plan: Box::new(plan),
+            });
         }
         if !plan.report.verified {
             return Err(PlanError::Unsafe {

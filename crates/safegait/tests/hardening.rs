@@ -1323,6 +1323,23 @@ proptest! {
             Err(PlanError::Infeasible(i)) => {
                 prop_assert_eq!(i.t_s, 0.0);
                 prop_assert_eq!(i.phase, Phase::Ds1);
+                // The walk's fallback: plan from the nearest capturable state instead.
+                let settings = PlannerSettings {
+                    project_uncapturable_state: true,
+                    ..PlannerSettings::default()
+                };
+                let req = PlanRequest { initial_state: Some(s), ..PlanRequest::new(f) };
+                match SKILL.plan_with(&req, &settings) {
+                    Err(PlanError::NotCapturable { plan, error_m, .. }) => {
+                        prop_assert!(plan.report.verified && error_m > 0.0);
+                        prop_assert!(worst_on_grid(&plan).0 <= GRID_TOL);
+                        prop_assert!(speed_at_end(&plan) < 1e-3);
+                    }
+                    // A height outside the limits, or rows no plan from that state meets.
+                    Err(PlanError::Infeasible(_)) => {}
+                    Err(e) => return Err(TestCaseError::fail(format!("projected: {e}"))),
+                    Ok(_) => return Err(TestCaseError::fail("a refused state planned as capturable")),
+                }
             }
             Err(PlanError::NotCapturable { error_m, .. }) => prop_assert!(error_m > 1e-3),
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),

@@ -305,6 +305,27 @@ mod walk {
         assert!((r.summary.pushes[0].delta_v_mps[1] - 0.05).abs() < 1e-15);
     }
 
+    /// A push that leaves the DCM outside the next cycle's capture region at t = 0: the replan
+    /// starts from the nearest capturable state (`project_uncapturable_state`) and the robot
+    /// stops; keeping the plan it was pushed off instead made it fall (measured: the closed
+    /// loop's forward threshold dropped from 40.88 to 37.88 N s, below open loop's 40.69).
+    #[test]
+    fn a_push_beyond_the_capture_region_is_planned_from_the_nearest_capturable_state() {
+        let sc = with_push(
+            "stairs",
+            "[[push]]\ntime_s = 3.15\nimpulse_Ns = 38.25\ndirection = \"forward\"\n",
+        );
+        let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+        let s = &r.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.replan_events);
+        assert!(
+            s.replan_events.iter().any(|e| e.kind == "not_capturable"),
+            "{:?}",
+            s.replan_events
+        );
+        assert!(s.replan_events.iter().all(|e| e.kind != "failed"));
+    }
+
     #[test]
     fn walks_are_reproducible() {
         let sc = builtin("coman-brake");

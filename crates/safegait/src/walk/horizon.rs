@@ -270,7 +270,13 @@ impl WalkingGenerator for SkillBank {
                 lckmp: Some(plan),
             }
         };
-        match skill.plan_with(&req.request, &PlannerSettings::default()) {
+        // A pushed state outside the capture region: plan from the nearest capturable one
+        // (closest safe plan) rather than keep the plan the robot was pushed off.
+        let settings = PlannerSettings {
+            project_uncapturable_state: true,
+            ..PlannerSettings::default()
+        };
+        match skill.plan_with(&req.request, &settings) {
             Ok(plan) => Ok(make(plan, Outcome::Planned)),
             Err(PlanError::NotCapturable {
                 error_m,
