@@ -228,6 +228,15 @@ pub fn check_reach(robot: &Robot, f: &Footholds) -> Result<(), Box<Infeasibility
     Ok(())
 }
 
+/// The rows a current state must already hold at `t = 0`: DCM and height. Rows that involve
+/// the acceleration (CoP, omega, friction) are the plan's to meet.
+fn phase_one_rows(cons: &Constraints) -> Vec<crate::constraints::Row> {
+    cons.rows(0.0)
+        .into_iter()
+        .filter(|r| matches!(r.label.family, Family::Dcm | Family::Vertical))
+        .collect()
+}
+
 /// The capturable state nearest to `state` by a change of CoM velocity only, for a state
 /// whose DCM lies outside the capture region at `t = 0` ([`check_state`]): each violated
 /// DCM row `g^T eta >= c` (eqs. 19, 26; the DCM is `c + dc/omega`) is met, with 1e-6 m to
@@ -240,11 +249,7 @@ pub fn nearest_capturable_state(
     cons: &Constraints,
     state: &Eta,
 ) -> Option<(Eta, f64, Vec<String>)> {
-    let rows: Vec<_> = cons
-        .rows(0.0)
-        .into_iter()
-        .filter(|r| matches!(r.label.family, Family::Dcm | Family::Vertical))
-        .collect();
+    let rows = phase_one_rows(cons);
     let mut out = *state;
     let mut shift: f64 = 0.0;
     let mut moved = Vec::new();
@@ -288,10 +293,7 @@ pub fn nearest_capturable_state(
 /// to choose.
 pub fn check_state(cons: &Constraints, state: &Eta) -> Result<(), Box<Infeasibility>> {
     let mut worst: Option<(f64, Label)> = None;
-    for row in cons.rows(0.0) {
-        if !matches!(row.label.family, Family::Dcm | Family::Vertical) {
-            continue;
-        }
+    for row in phase_one_rows(cons) {
         // `violation` is `max(0, -slack)`, which hides a NaN slack: test the slack itself.
         let slack = row.slack(state);
         let v = if slack.is_nan() {

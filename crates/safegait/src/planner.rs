@@ -129,6 +129,33 @@ impl PlanRequest {
             com_heights_m: None,
         }
     }
+
+    /// The checks every generator makes of a request besides reach: a finite current
+    /// state and nominal CoM heights within the robot's limits. Returns the heights over
+    /// `previous`, `current`, `next` (the robot's `z_c` where none are given).
+    pub fn checked_heights(&self, robot: &crate::robot::Robot) -> Result<[f64; 3], InputError> {
+        if self.initial_state.as_ref().is_some_and(|s| !all_finite(s)) {
+            return Err(InputError::field(
+                "initial_state",
+                "the current state must be finite",
+            ));
+        }
+        let heights = self
+            .com_heights_m
+            .unwrap_or([robot.nominal_com_height_m; 3]);
+        for (h, name) in heights.iter().zip(["previous", "current", "next"]) {
+            if !robot.height_m.contains(*h, 1e-12) {
+                return Err(InputError::field(
+                    "com_heights_m",
+                    format!(
+                        "nominal CoM height {h} m over the {name} foothold is outside the robot's height limits [{}, {}] m",
+                        robot.height_m.min, robot.height_m.max
+                    ),
+                ));
+            }
+        }
+        Ok(heights)
+    }
 }
 
 /// The map between the world frame and the skill's canonical frame (right support, `d^i`
@@ -370,10 +397,11 @@ pub enum PlanError {
     /// the state violates the constraints at t = 0 (it is not capturable as modelled).
     #[error("the current state is not capturable: the closest safe plan starts {error_m:.4} m away from it; binding at t = 0: {}", binding.join("; "))]
     NotCapturable {
-        /// Position distance between the state and the plan at t = 0 (m); for a projected
-        /// state ([`PlannerSettings::project_uncapturable_state`]) the DCM shift (m).
+        /// Position distance between the state and the plan at t = 0 (m).
         error_m: f64,
-        /// Rows active near t = 0.
+        /// Rows active near t = 0; first, for a projected state
+        /// ([`PlannerSettings::project_uncapturable_state`]), the DCM rows that needed the
+        /// velocity change, each with the DCM shift it took.
         binding: Vec<String>,
         /// The plan that was found.
         plan: Box<Plan>,
@@ -674,28 +702,7 @@ pub(crate) fn prepare(
     let robot = &skill.robot;
     let world = request.footholds;
     diagnose::check_reach(robot, &world).map_err(PlanError::Infeasible)?;
-    if request
-        .initial_state
-        .as_ref()
-        .is_some_and(|s| !all_finite(s))
-    {
-        return Err(InputError::field("initial_state", "the current state must be finite").into());
-    }
-    let heights = request
-        .com_heights_m
-        .unwrap_or([robot.nominal_com_height_m; 3]);
-    for (h, name) in heights.iter().zip(["previous", "current", "next"]) {
-        if !robot.height_m.contains(*h, 1e-12) {
-            return Err(InputError::field(
-                "com_heights_m",
-                format!(
-                    "nominal CoM height {h} m over the {name} foothold is outside the robot's height limits [{}, {}] m",
-                    robot.height_m.min, robot.height_m.max
-                ),
-            )
-            .into());
-        }
-    }
+    let heights = request.checked_heights(robot)?;
     let frame = Frame::of(&world);
     let canon_f = frame.footholds_to_canonical(&world);
     let mut canon_state = request.initial_state.map(|s| frame.to_canonical(&s));
@@ -1171,22 +1178,20 @@ impl<'s> Planner<'s> {
                 + (e0[1] - state[1]).powi(2)
                 + (e0[2] - state[2]).powi(2))
             .sqrt();
-            if d > settings.initial_state_tol_m {
+            if d > settings.initial_state_tol_m || (projected.is_some() && plan.report.verified) {
+                let mut binding = binding_at_start;
+                if let Some((shift, rows)) = projected {
+                    let moved = rows.into_iter().map(|r| {
+                        format!("{r} (the state's velocity changed to move its DCM by up to {shift:.4} m)")
+                    });
+                    binding.splice(0..0, moved);
+                }
                 return Err(PlanError::NotCapturable {
                     error_m: d,
-                    binding: binding_at_start,
+                    binding,
                     plan: Box::new(plan),
                 });
             }
-        }
-        if let Some((shift, rows)) = projected
-            && plan.report.verified
-        {
-            return Err(PlanError::NotCapturable {
-                error_m: shift,
-                binding: rows,
-                plan: Box::new(plan),
-            });
         }
         if !plan.report.verified {
             return Err(PlanError::Unsafe {

@@ -1330,8 +1330,9 @@ proptest! {
                 };
                 let req = PlanRequest { initial_state: Some(s), ..PlanRequest::new(f) };
                 match SKILL.plan_with(&req, &settings) {
-                    Err(PlanError::NotCapturable { plan, error_m, .. }) => {
-                        prop_assert!(plan.report.verified && error_m > 0.0);
+                    Err(PlanError::NotCapturable { plan, binding, .. }) => {
+                        prop_assert!(plan.report.verified);
+                        prop_assert!(binding[0].starts_with("dcm/ds1/") && binding[0].contains("velocity changed"));
                         prop_assert!(worst_on_grid(&plan).0 <= GRID_TOL);
                         prop_assert!(speed_at_end(&plan) < 1e-3);
                     }

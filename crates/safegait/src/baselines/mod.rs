@@ -51,7 +51,7 @@ use crate::planner::{PlanError, PlanRequest};
 use crate::qp::QpError;
 use crate::robot::Robot;
 use crate::skill::Skill;
-use crate::state::{Eta, all_finite};
+use crate::state::Eta;
 
 pub use compare::{CompareConfig, Comparison, MethodResult, compare};
 pub use evaluate::{Evaluation, Safety, evaluate};
@@ -286,28 +286,7 @@ impl Prepared {
     pub fn from_request(robot: &Robot, request: &PlanRequest) -> Result<Prepared, InputError> {
         let footholds = request.footholds;
         footholds.check_reachable(robot)?;
-        if let Some(s) = &request.initial_state
-            && !all_finite(s)
-        {
-            return Err(InputError::field(
-                "initial_state",
-                "the current state must be finite",
-            ));
-        }
-        let heights = request
-            .com_heights_m
-            .unwrap_or([robot.nominal_com_height_m; 3]);
-        for (h, name) in heights.iter().zip(["previous", "current", "next"]) {
-            if !robot.height_m.contains(*h, 1e-12) {
-                return Err(InputError::field(
-                    "com_heights_m",
-                    format!(
-                        "nominal CoM height {h} m over the {name} foothold is outside the robot's height limits [{}, {}] m",
-                        robot.height_m.min, robot.height_m.max
-                    ),
-                ));
-            }
-        }
+        let heights = request.checked_heights(robot)?;
         let desired =
             desired_points_with_heights(robot, &footholds, heights, request.initial_state.as_ref());
         Ok(Prepared {

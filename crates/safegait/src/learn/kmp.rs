@@ -112,20 +112,12 @@ impl KernelBasis {
         for (col, &k) in kept.iter().enumerate() {
             let s = eig.eigenvalues[k];
             let v = eig.eigenvectors.column(k);
-            // Fix the sign so the largest-magnitude entry is positive (eigenvectors are only
-            // defined up to sign; this keeps outputs byte-stable).
-            let imax = v.iamax();
-            let sign = if v[imax] < 0.0 { -1.0 } else { 1.0 };
+            let sign = canonical_sign(&v);
             for row in 0..n {
                 m[(row, col)] = sign * v[row] / s.sqrt();
             }
         }
-        let mut m_rows = vec![0.0; n * r];
-        for row in 0..n {
-            for col in 0..r {
-                m_rows[row * r + col] = m[(row, col)];
-            }
-        }
+        let m_rows = row_major(&m);
         Ok(KernelBasis {
             kernel,
             centers: centers.to_vec(),
@@ -158,14 +150,9 @@ impl KernelBasis {
         let bv = self.eval(t);
         let c = DMatrix::from_fn(k, r, |i, j| bv[derivatives[i] * r + j]);
         let cct = &c * c.transpose();
-        let inv = cct.clone().try_inverse().filter(|_| {
-            let e = cct.symmetric_eigenvalues();
-            let (lo, hi) = e
-                .iter()
-                .fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
-            lo > 1e-12 * hi
-        });
-        let Some(inv) = inv else {
+        let e = cct.symmetric_eigenvalues();
+        let independent = e.min() > 1e-12 * e.max();
+        let Some(inv) = cct.try_inverse().filter(|_| independent) else {
             return Err(LearnError::Unusable(format!(
                 "the conditions at t = {t} s on derivatives {derivatives:?} are dependent"
             )));
@@ -185,20 +172,13 @@ impl KernelBasis {
         let mut nmat = DMatrix::zeros(r, keep.len());
         for (col, &i) in keep.iter().enumerate() {
             let v = eig.eigenvectors.column(i);
-            let imax = v.iamax();
-            let sign = if v[imax] < 0.0 { -1.0 } else { 1.0 };
+            let sign = canonical_sign(&v);
             for row in 0..r {
                 nmat[(row, col)] = sign * v[row];
             }
         }
         let m = &self.m * nmat;
-        let (rows, cols) = m.shape();
-        let mut m_rows = vec![0.0; rows * cols];
-        for row in 0..rows {
-            for col in 0..cols {
-                m_rows[row * cols + col] = m[(row, col)];
-            }
-        }
+        let m_rows = row_major(&m);
         Ok(KernelBasis {
             kernel: self.kernel,
             centers: self.centers.clone(),
@@ -272,6 +252,18 @@ impl KernelBasis {
         self.eval_into(t, &mut out);
         out
     }
+}
+
+/// `+1` or `-1` so that the largest-magnitude entry of `v` becomes positive: eigenvectors are
+/// only defined up to sign, and fixing it keeps outputs byte-stable.
+fn canonical_sign(v: &nalgebra::DVectorView<'_, f64>) -> f64 {
+    if v[v.iamax()] < 0.0 { -1.0 } else { 1.0 }
+}
+
+/// `m` as one row-major vector (row `i` at `[i * ncols ..]`).
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    // The column-major storage of the transpose.
+    m.transpose().as_slice().to_vec()
 }
 
 /// Basis values at a fixed list of times, computed once per skill and reused by every plan.
