@@ -43,7 +43,7 @@ fn replay(
     planner: &mut Planner<'_>,
     requests: &[PlanRequest],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let mut cols: [Vec<f64>; 7] = Default::default();
+    let mut cols: [Vec<f64>; 8] = Default::default();
     for req in requests {
         let t0 = Instant::now();
         let p = planner.plan(req)?;
@@ -56,6 +56,7 @@ fn replay(
             r.qp.coarse_scans as f64,
             r.qp.dense_scans as f64,
             r.qp.iterations as f64,
+            r.qp.local_scans as f64,
         ];
         for (c, v) in cols.iter_mut().zip(values) {
             c.push(v);
@@ -63,8 +64,8 @@ fn replay(
     }
     let m: Vec<f64> = cols.iter().map(|c| Summary::of(c).median).collect();
     println!(
-        "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} dense {} iterations {}",
-        m[0], m[1], m[2], m[3], m[4], m[5], m[6]
+        "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} local {} dense {} iterations {}",
+        m[0], m[1], m[2], m[3], m[4], m[7], m[5], m[6]
     );
     Ok(())
 }

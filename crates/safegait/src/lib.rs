@@ -22,6 +22,7 @@ pub mod report;
 pub mod rng;
 pub mod robot;
 pub mod sim;
+pub mod simd;
 pub mod skill;
 pub mod state;
 pub mod straightforward;

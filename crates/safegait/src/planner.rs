@@ -25,10 +25,12 @@ use crate::diagnose::{self, Infeasibility};
 use crate::error::InputError;
 use crate::footsteps::Footholds;
 use crate::learn::kmp::{
-    BasisTable, KernelBasis, eta_from_basis, eta_from_interleaved, interleave, row_from_basis,
+    BasisTable, EtaBlock, KernelBasis, LANES, eta_from_basis, eta_from_interleaved, interleave,
+    row_from_basis,
 };
 use crate::qp::{ActiveSetSolver, GiSettings, QpError};
 use crate::robot::{Interval, Side};
+use crate::simd;
 use crate::skill::{ConstraintTimes, Skill};
 use crate::state::{Eta, all_finite};
 
@@ -76,8 +78,14 @@ pub struct PlannerSettings {
     pub coarse_fill: usize,
     /// With every warm-started row, also add it this many grid times to each side.
     pub warm_neighbours: usize,
-    /// Screen each scanned time with [`CompiledRows::all_clear`] before looking at its rows
-    /// one by one (same result; a benchmark switch).
+    /// After the coarse scans, scan the 1 ms times within `coarse_stride` of each active row
+    /// before the whole 1 ms grid: the peaks that fell between coarse times are found
+    /// there, at a few per cent of a full scan, so the full scan usually finds nothing left
+    /// to add and is needed once, as the check (default true; the result is the same).
+    pub local_refinement: bool,
+    /// Let a block of times through when every row clears its threshold at all of them
+    /// (one comparison per row and block) instead of looking at each row at each time
+    /// (same result; a benchmark switch).
     pub screen: bool,
     /// Settings of the active-set QP solver.
     pub qp: GiSettings,
@@ -93,12 +101,13 @@ impl Default for PlannerSettings {
             project_uncapturable_state: false,
             margin_length_m: 1e-6,
             margin_accel_mps2: 1e-3,
-            coarse_stride: 5,
+            coarse_stride: COARSE_STRIDE,
             neighbours_coarse: 1,
             neighbours_dense: 2,
             warm_neighbours: 2,
             coarse_fill: 5,
             segment_steps: usize::MAX,
+            local_refinement: true,
             screen: true,
             qp: GiSettings {
                 feasibility_tol: 1e-11,
@@ -107,6 +116,10 @@ impl Default for PlannerSettings {
         }
     }
 }
+
+/// The default [`PlannerSettings::coarse_stride`]; each skill keeps its basis table at these
+/// times too, so coarse scans with it run in blocks like the dense ones.
+pub const COARSE_STRIDE: usize = 5;
 
 /// What to plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -233,6 +246,9 @@ pub struct QpStats {
     pub rounds: usize,
     /// Scans of every row on the coarse (every `coarse_stride`-th) grid.
     pub coarse_scans: usize,
+    /// Scans of every row on the 1 ms grid around the active rows only (see
+    /// [`PlannerSettings::local_refinement`]).
+    pub local_scans: usize,
     /// Scans of every row on the full 1 ms grid.
     pub dense_scans: usize,
     /// Grid times at which the state was evaluated and every row checked, over all scans
@@ -492,10 +508,10 @@ struct Scratch {
     a: Vec<f64>,
     f: Vec<f64>,
     evaluations: usize,
-    /// Per phase, the screening threshold of each template (see `CompiledRows::all_clear`).
-    thr: [Vec<f64>; 4],
     /// The coefficients of the scan, interleaved (see `kmp::interleave`).
     zi: Vec<[f64; 4]>,
+    /// Basis values at one time.
+    bv: Vec<f64>,
 }
 
 /// How a scan should look at the rows.
@@ -510,6 +526,12 @@ struct ScanMode<'m> {
     segment: usize,
     /// See [`PlannerSettings::screen`].
     screen: bool,
+    /// The table at every `stride`-th time and the last ([`BasisTable::every`]), if there
+    /// is one for this stride.
+    coarse: Option<&'m BasisTable>,
+    /// Only these blocks of [`LANES`] times (ascending; stride 1 only): the local refinement
+    /// around the active rows (see [`PlannerSettings::local_refinement`]).
+    blocks: Option<&'m [usize]>,
 }
 
 /// The scanned time after `k`: every `stride`-th, and always the last.
@@ -541,13 +563,156 @@ fn emit(run: Run, phase_of: &TimeTable, out: &mut Vec<(Phase, usize, usize)>) {
     out.push((phase_of.phase(run.k), run.tpl, run.k));
 }
 
+/// What one scan carries from time to time: the statistics, the open runs (one bit per
+/// row and phase) and the thresholds.
+struct ScanState<'m> {
+    stats: Stats,
+    open: [u64; 4],
+    thresh: [f64; 5],
+    share: f64,
+    stride: usize,
+    segment: usize,
+    collect: Option<(&'m Margins, f64)>,
+}
+
+impl ScanState<'_> {
+    /// Whether row `i` of phase `pi` needs [`ScanState::look`] at a time with this slack.
+    #[inline]
+    fn needs_look(&self, pi: usize, i: usize, family: usize, slack: f64) -> bool {
+        // NaN slack is looked at too (it is reported as an infinite violation).
+        let clear = slack >= self.thresh[family];
+        !clear || self.open[pi] & (1u64 << i.min(63)) != 0
+    }
+
+    /// Book row `i` of `phase` at time index `k`: statistics on the true row and, in collect
+    /// mode, its run of tightened violations. Rows are looked at in time order per row.
+    #[allow(clippy::too_many_arguments)]
+    fn look(
+        &mut self,
+        phase: Phase,
+        i: usize,
+        family: usize,
+        k: usize,
+        slack: f64,
+        runs: &mut [Option<Run>],
+        times: &TimeTable,
+        out: &mut Vec<(Phase, usize, usize)>,
+    ) {
+        let pi = phase.index();
+        let bit = 1u64 << i.min(63);
+        let v = if slack.is_nan() {
+            f64::INFINITY
+        } else {
+            (-slack).max(0.0)
+        };
+        // Ties go to the earliest time, then the first row: the worst row does not depend
+        // on the order in which rows and times are looked at.
+        let earlier =
+            |w: Option<(Phase, usize, usize)>| w.is_some_and(|(_, wi, wk)| (k, i) < (wk, wi));
+        if v > self.stats.max || (v > 0.0 && v == self.stats.max && earlier(self.stats.worst)) {
+            self.stats.max = v;
+            self.stats.worst = Some((phase, i, k));
+        }
+        if v > self.stats.by_family[family] {
+            self.stats.by_family[family] = v;
+        }
+        let Some((margins, tol)) = self.collect else {
+            return;
+        };
+        let tight = if slack.is_nan() {
+            f64::INFINITY
+        } else {
+            self.share * margins[family] - slack
+        };
+        let key = pi * RUN_SLOTS + i.min(RUN_SLOTS - 1);
+        if tight > tol {
+            match &mut runs[key] {
+                Some(run)
+                    if run.last_k + self.stride >= k
+                        && k / self.segment == run.first_k / self.segment =>
+                {
+                    run.last_k = k;
+                    if tight > run.best {
+                        *run = Run {
+                            best: tight,
+                            tpl: i,
+                            k,
+                            last_k: k,
+                            first_k: run.first_k,
+                        };
+                    }
+                }
+                slot => {
+                    if let Some(old) = slot.take() {
+                        emit(old, times, out);
+                    }
+                    *slot = Some(Run {
+                        best: tight,
+                        tpl: i,
+                        k,
+                        last_k: k,
+                        first_k: k,
+                    });
+                    self.open[pi] |= bit;
+                }
+            }
+        } else if let Some(run) = runs[key].take() {
+            self.open[pi] &= !bit;
+            emit(run, times, out);
+        }
+    }
+}
+
 /// Evaluate every row at the times of `times`; see [`ScanMode`].
 ///
-/// The hot loop of a plan. Most rows are far from their bounds, so the fast path per row is
-/// one sparse dot product, its right-hand side and one comparison; statistics and the run
-/// bookkeeping happen only for rows whose slack is below the collection threshold (or whose
-/// run is open, tracked by one bit per row).
+/// The hot loop of a plan. Times go in blocks of [`LANES`] with one SIMD lane per time: the
+/// block's `eta` is one pass over the basis table ([`BasisTable::block_eta`]), and each row
+/// of the phase is one short vector expression and one comparison per block. Rows whose
+/// slack is below the collection threshold somewhere in the block (or whose run is open)
+/// are then looked at time by time ([`ScanState::look`]); most rows are far from their
+/// bounds and never are. Per row the times are looked at in order, so the runs, the rows
+/// added and the statistics are those of a time-by-time scan.
+///
+/// Runs with the CPU's widest vectors ([`simd::dispatch`]); the result does not depend on it.
 fn scan(
+    table: &BasisTable,
+    times: &TimeTable,
+    rows: &CompiledRows,
+    z: &[f64],
+    mode: ScanMode,
+    s: &mut Scratch,
+) -> Stats {
+    simd::dispatch(Scan {
+        table,
+        times,
+        rows,
+        z,
+        mode,
+        s,
+    })
+}
+
+/// The arguments of [`scan`], for [`simd::dispatch`].
+struct Scan<'a, 'm> {
+    table: &'a BasisTable,
+    times: &'a TimeTable,
+    rows: &'a CompiledRows<'a>,
+    z: &'a [f64],
+    mode: ScanMode<'m>,
+    s: &'a mut Scratch,
+}
+
+impl simd::Kernel for Scan<'_, '_> {
+    type Output = Stats;
+    #[inline(always)]
+    fn run(self) -> Stats {
+        scan_inline(self.table, self.times, self.rows, self.z, self.mode, self.s)
+    }
+}
+
+/// [`scan`] without choosing the instructions: compiled into the caller.
+#[inline(always)]
+fn scan_inline(
     table: &BasisTable,
     times: &TimeTable,
     rows: &CompiledRows,
@@ -557,14 +722,12 @@ fn scan(
 ) -> Stats {
     let r = table.rank();
     let n = times.len();
-    let mut stats = Stats::default();
     s.new_rows.clear();
     if mode.keep_samples {
         s.samples.clear();
     }
     s.runs.clear();
     s.runs.resize(4 * RUN_SLOTS, None);
-    let mut open = [0u64; 4];
     // Slack below which a row needs a closer look: 0 for the true rows, and in collect mode
     // half the margin (plus the tolerance) for the tightened ones.
     // Hysteresis (coarse scans only): rows enter tightened by the full margin, but only once
@@ -579,91 +742,88 @@ fn scan(
             thresh[f] = (share * margins[f] - tol).max(0.0);
         }
     }
-    interleave(z, r, &mut s.zi);
-    for phase in Phase::ALL {
-        let thr = &mut s.thr[phase.index()];
-        thr.clear();
-        thr.extend(rows.templates(phase).iter().map(|t| thresh[t.family]));
+    let mut st = ScanState {
+        stats: Stats::default(),
+        open: [0; 4],
+        thresh,
+        share,
+        stride: mode.stride,
+        segment: mode.segment,
+        collect: mode.collect,
+    };
+    let stride = mode.stride.max(1);
+    let mut e: EtaBlock = [[0.0; LANES]; 9];
+    let mut ks = [0usize; LANES];
+    if stride > 1 {
+        interleave(z, r, &mut s.zi);
+        s.bv.resize(3 * r, 0.0);
     }
     let mut k = 0;
+    let mut listed = mode.blocks.map(|b| b.iter());
+    if let Some(first) = listed.as_mut().and_then(|b| b.next()) {
+        k = first * LANES;
+    } else if listed.is_some() {
+        k = n;
+    }
     while k < n {
-        s.evaluations += 1;
-        let eta = eta_from_interleaved(table.at(k), &s.zi, r);
-        if mode.keep_samples {
-            s.samples.push(eta);
-        }
-        let phase = times.phase(k);
-        let pi = phase.index();
-        let regions = rows.dcm_regions(times, k);
-        if mode.screen && open[pi] == 0 && rows.all_clear(phase, &eta, &regions, &s.thr[pi]) {
-            k = next_time(k, mode.stride, n);
-            continue;
-        }
-        for (i, tpl) in rows.templates(phase).iter().enumerate() {
-            let slack = tpl.value(&eta) - rows.rhs(tpl, &regions);
-            let fi = tpl.family;
-            let bit = 1u64 << i.min(63);
-            if slack >= thresh[fi] && open[pi] & bit == 0 {
-                continue;
+        // The block: LANES consecutive table times (dense), or the next LANES scanned times
+        // (strided), each evaluated alone.
+        let m;
+        if stride == 1 && k % LANES == 0 {
+            table.block_eta(k / LANES, z, &mut e);
+            m = LANES.min(n - k);
+            for (l, kl) in ks.iter_mut().enumerate().take(m) {
+                *kl = k + l;
             }
-            let v = if slack.is_nan() {
-                f64::INFINITY
-            } else {
-                (-slack).max(0.0)
+            k = match listed.as_mut() {
+                Some(b) => b.next().map_or(n, |&b| (b * LANES).max(k + m)),
+                None => k + m,
             };
-            if v > stats.max {
-                stats.max = v;
-                stats.worst = Some((phase, i, k));
+        } else if let Some(c) = mode.coarse.filter(|_| k % (LANES * stride) == 0) {
+            // The same times from the skill's coarse table, in blocks.
+            let b = k / (LANES * stride);
+            c.block_eta(b, z, &mut e);
+            m = LANES.min(c.len() - b * LANES);
+            for (l, kl) in ks.iter_mut().enumerate().take(m) {
+                *kl = ((b * LANES + l) * stride).min(n - 1);
             }
-            if v > stats.by_family[fi] {
-                stats.by_family[fi] = v;
+            k = ks[m - 1] + 1;
+            if k < n {
+                k = next_time(k - 1, stride, n);
             }
-            let Some((margins, tol)) = mode.collect else {
-                continue;
-            };
-            let tight = if slack.is_nan() {
-                f64::INFINITY
-            } else {
-                share * margins[fi] - slack
-            };
-            let key = pi * RUN_SLOTS + i.min(RUN_SLOTS - 1);
-            if tight > tol {
-                match &mut s.runs[key] {
-                    Some(run)
-                        if run.last_k + mode.stride >= k
-                            && k / mode.segment == run.first_k / mode.segment =>
-                    {
-                        run.last_k = k;
-                        if tight > run.best {
-                            *run = Run {
-                                best: tight,
-                                tpl: i,
-                                k,
-                                last_k: k,
-                                first_k: run.first_k,
-                            };
-                        }
-                    }
-                    slot => {
-                        if let Some(old) = slot.take() {
-                            emit(old, times, &mut s.new_rows);
-                        }
-                        *slot = Some(Run {
-                            best: tight,
-                            tpl: i,
-                            k,
-                            last_k: k,
-                            first_k: k,
-                        });
-                        open[pi] |= bit;
-                    }
+        } else {
+            // Strided scans without a coarse table: dense ones stay in step with the blocks.
+            let mut l = 0;
+            while l < LANES && k < n {
+                table.values_into(k, &mut s.bv);
+                let eta = eta_from_interleaved(&s.bv, &s.zi, r);
+                for (c, ec) in e.iter_mut().enumerate() {
+                    ec[l] = eta[c];
                 }
-            } else if let Some(run) = s.runs[key].take() {
-                open[pi] &= !bit;
-                emit(run, times, &mut s.new_rows);
+                ks[l] = k;
+                l += 1;
+                k = next_time(k, stride, n);
+            }
+            m = l;
+        }
+        s.evaluations += m;
+        if mode.keep_samples {
+            for l in 0..m {
+                s.samples.push(Eta::from_fn(|c, _| e[c][l]));
             }
         }
-        k = next_time(k, mode.stride, n);
+        // Lanes of one phase at a time (a block holds at most one phase change per
+        // boundary it straddles).
+        let mut l0 = 0;
+        while l0 < m {
+            let phase = times.phase(ks[l0]);
+            let mut l1 = l0 + 1;
+            while l1 < m && times.phase(ks[l1]) == phase {
+                l1 += 1;
+            }
+            scan_block(rows, times, phase, &ks, l0..l1, &e, mode.screen, &mut st, s);
+            l0 = l1;
+        }
     }
     if mode.collect.is_some() {
         for run in s.runs.iter().flatten() {
@@ -672,7 +832,77 @@ fn scan(
         // Fixed order (time, then template) so identical inputs add identical rows.
         s.new_rows.sort_by(|a, b| a.2.cmp(&b.2).then(a.1.cmp(&b.1)));
     }
-    stats
+    st.stats
+}
+
+/// The rows of `phase` at lanes `lanes` of a block (see [`scan`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn scan_block(
+    rows: &CompiledRows,
+    times: &TimeTable,
+    phase: Phase,
+    ks: &[usize; LANES],
+    lanes: std::ops::Range<usize>,
+    e: &EtaBlock,
+    screen: bool,
+    st: &mut ScanState,
+    s: &mut Scratch,
+) {
+    let pi = phase.index();
+    let tpls = rows.templates(phase);
+    // DCM bounds per time; the other rows' bounds are constants.
+    let mut lo = [[0.0f64; LANES]; 2];
+    let mut hi = [[0.0f64; LANES]; 2];
+    if rows.has_dcm_rows(phase) {
+        for l in lanes.clone() {
+            let reg = rows.dcm_regions(times, ks[l]);
+            for a in 0..2 {
+                lo[a][l] = reg[a].min;
+                hi[a][l] = -reg[a].max;
+            }
+        }
+    }
+    for (i, tpl) in tpls.iter().enumerate() {
+        // slack = g^T eta - c, summed like `Template::value` and `CompiledRows::rhs`.
+        let mut slack = [0.0f64; LANES];
+        for (c, comp) in tpl.terms() {
+            let col = &e[comp];
+            for l in 0..LANES {
+                slack[l] += c * col[l];
+            }
+        }
+        let rhs = match tpl.dcm_bound() {
+            None => [tpl.row.c; LANES],
+            Some((a, false)) => lo[a],
+            Some((a, true)) => hi[a],
+        };
+        let mut clear = screen;
+        let th = st.thresh[tpl.family];
+        for l in 0..LANES {
+            slack[l] -= rhs[l];
+        }
+        for &sl in &slack[lanes.clone()] {
+            clear &= sl >= th;
+        }
+        if clear && st.open[pi] & (1u64 << i.min(63)) == 0 {
+            continue;
+        }
+        for l in lanes.clone() {
+            if st.needs_look(pi, i, tpl.family, slack[l]) {
+                st.look(
+                    phase,
+                    i,
+                    tpl.family,
+                    ks[l],
+                    slack[l],
+                    &mut s.runs,
+                    times,
+                    &mut s.new_rows,
+                );
+            }
+        }
+    }
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -834,7 +1064,7 @@ impl<'s> Planner<'s> {
         let margin = margins(settings, dense_mode);
         s.evaluations = 0;
         let r = skill.basis.rank();
-        s.a.resize(3 * r, 0.0);
+        s.a.resize(6 * r, 0.0);
         let mut labels: Vec<Label> = Vec::new();
         let mut keys: Vec<(u16, usize)> = Vec::new();
         let add = |solver: &mut ActiveSetSolver,
@@ -847,7 +1077,10 @@ impl<'s> Planner<'s> {
             let tpl = &compiled.templates(phase)[i];
             let mut row = compiled.row_at(tpl, times, k);
             row.c += margin[family_index(row.label.family)];
-            row_from_basis(&row.g, table.at(k), r, a);
+            // `a` holds the row, then the basis values it is made of.
+            let (a, bv) = a.split_at_mut(3 * r);
+            table.values_into(k, bv);
+            row_from_basis(&row.g, bv, r, a);
             labels.push(row.label);
             keys.push((row.key, k));
             solver.add_row(a, row.c)
@@ -902,7 +1135,10 @@ impl<'s> Planner<'s> {
             1
         };
         let mut stats = Stats::default();
-        let (mut coarse_scans, mut dense_scans) = (0, 0);
+        let (mut coarse_scans, mut local_scans, mut dense_scans) = (0, 0, 0);
+        // Local refinement: after the coarse scans, the 1 ms times around the active rows.
+        let mut local = false;
+        let mut local_blocks: Vec<usize> = Vec::new();
         while rounds < settings.max_rounds {
             rounds += 1;
             let t_qp = Instant::now();
@@ -926,15 +1162,31 @@ impl<'s> Planner<'s> {
                 });
             }
             let t_gen = Instant::now();
+            if local {
+                local_blocks.clear();
+                let w = settings.coarse_stride;
+                for &i in self.solver.active_rows() {
+                    if let Some(&(_, k)) = keys.get(i) {
+                        let hi = (k + w).min(times.len().saturating_sub(1));
+                        local_blocks.extend((k.saturating_sub(w) / LANES)..=(hi / LANES));
+                    }
+                }
+                local_blocks.sort_unstable();
+                local_blocks.dedup();
+            }
             let mode = ScanMode {
                 stride,
                 collect: Some((&margin, settings.constraint_tol)),
-                keep_samples: stride == 1 && dense_mode,
+                keep_samples: stride == 1 && dense_mode && !local,
                 segment: settings.segment_steps.max(1),
                 screen: settings.screen,
+                blocks: local.then_some(&local_blocks[..]),
+                coarse: (dense_mode && stride == COARSE_STRIDE).then_some(&skill.coarse),
             };
             if stride > 1 {
                 coarse_scans += 1;
+            } else if local {
+                local_scans += 1;
             } else {
                 dense_scans += 1;
             }
@@ -981,6 +1233,11 @@ impl<'s> Planner<'s> {
             }
             if stride > 1 {
                 stride = 1;
+                local = settings.local_refinement;
+                continue;
+            }
+            if local {
+                local = false;
                 continue;
             }
             converged = true;
@@ -1006,6 +1263,7 @@ impl<'s> Planner<'s> {
             active: self.solver.active_rows().len(),
             rounds,
             coarse_scans,
+            local_scans,
             dense_scans,
             evaluations: 0,
             iterations: self.solver.iterations(),
@@ -1028,6 +1286,8 @@ impl<'s> Planner<'s> {
             keep_samples: true,
             segment: usize::MAX,
             screen: settings.screen,
+            blocks: None,
+            coarse: None,
         };
         let dense = if dense_mode && converged && s.samples.len() == skill.dense.len() {
             stats
@@ -1040,6 +1300,8 @@ impl<'s> Planner<'s> {
             keep_samples: false,
             segment: usize::MAX,
             screen: settings.screen,
+            blocks: None,
+            coarse: None,
         };
         let samples = std::mem::take(&mut s.samples);
         let grid = scan(&skill.grid, &skill.grid_times, &compiled, &z, grid_mode, s);
@@ -1254,5 +1516,160 @@ impl fmt::Display for PlanReport {
             writeln!(f, "warning: {w}")?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::footsteps::Task;
+    use crate::rng::Rng;
+    use crate::robot::Robot;
+    use crate::skill::{LearnConfig, Skill};
+
+    fn skill() -> Skill {
+        let robot = Robot::walker2();
+        let demos = crate::demos::default_walker2_set().expect("shipped demonstrations");
+        Skill::learn(
+            &robot,
+            &demos,
+            &robot,
+            &LearnConfig::default(),
+            &crate::skill::Formulation::safegait(),
+        )
+        .expect("learn")
+    }
+
+    fn mode(stride: usize, collect: Option<(&Margins, f64)>, keep: bool) -> ScanMode<'_> {
+        ScanMode {
+            stride,
+            collect,
+            keep_samples: keep,
+            segment: usize::MAX,
+            screen: true,
+            blocks: None,
+            coarse: None,
+        }
+    }
+
+    /// The block scan against the definitions, time by time: on coefficients that violate
+    /// many rows, the worst violation, its row and time, and the worst per family are
+    /// those of `Constraints::rows` evaluated at `eta_from_basis` on every 1 ms time; the
+    /// samples are `eta_from_basis` bit for bit; and the wide-vector path gives the same
+    /// bits as the baseline one.
+    #[test]
+    fn the_block_scan_matches_the_rows_time_by_time() {
+        let skill = skill();
+        let robot = &skill.robot;
+        let cons = Constraints::new(
+            robot,
+            &Task::Task2.footholds(robot),
+            skill.formulation.constraints.clone(),
+        );
+        let compiled = CompiledRows::new(&cons);
+        let plan = skill
+            .plan(&PlanRequest::new(Task::Task2.footholds(robot)))
+            .expect("plan");
+        let r = skill.basis.rank();
+        let mut rng = Rng::new(11);
+        let times = skill.dense.times();
+        for trial in 0..6 {
+            let z: Vec<f64> = plan
+                .coefficients()
+                .iter()
+                .map(|v| v + 0.02 * trial as f64 * rng.uniform_in(-1.0, 1.0))
+                .collect();
+            let mut s = Scratch::default();
+            let stats = scan(
+                &skill.dense,
+                &skill.dense_times,
+                &compiled,
+                &z,
+                mode(1, None, true),
+                &mut s,
+            );
+            // Reference, time by time.
+            let (mut max, mut worst, mut fam) = (0.0f64, None, [0.0f64; 5]);
+            for (k, &t) in times.iter().enumerate() {
+                let eta = eta_from_basis(&skill.dense.values(k), &z, r);
+                assert_eq!(eta.as_slice(), s.samples[k].as_slice(), "sample at t = {t}");
+                for (i, row) in cons.rows(t).iter().enumerate() {
+                    let v = (-row.slack(&eta)).max(0.0);
+                    if v > max {
+                        max = v;
+                        worst = Some((i, k));
+                    }
+                    let f = family_index(row.label.family);
+                    fam[f] = fam[f].max(v);
+                }
+            }
+            let rel = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+            assert!(rel(stats.max, max), "trial {trial}: {} vs {max}", stats.max);
+            for f in 0..5 {
+                assert!(rel(stats.by_family[f], fam[f]), "trial {trial} family {f}");
+            }
+            if trial > 0 {
+                assert!(max > 1e-3, "trial {trial} violates too little to test");
+                assert_eq!(stats.worst.map(|(_, i, k)| (i, k)), worst, "trial {trial}");
+            }
+            // The baseline instructions give the same bits.
+            let mut s2 = Scratch::default();
+            let base = simd::baseline(Scan {
+                table: &skill.dense,
+                times: &skill.dense_times,
+                rows: &compiled,
+                z: &z,
+                mode: mode(1, None, true),
+                s: &mut s2,
+            });
+            assert_eq!(base.max.to_bits(), stats.max.to_bits());
+            assert_eq!(base.worst, stats.worst);
+            assert_eq!(s.samples, s2.samples);
+        }
+    }
+
+    /// Coarse scans from the skill's coarse table visit the same times and collect the
+    /// same rows as coarse scans that evaluate each time alone, and local scans of every
+    /// block equal a full scan.
+    #[test]
+    fn coarse_and_local_scans_match_their_plain_versions() {
+        let skill = skill();
+        let robot = &skill.robot;
+        let cons = Constraints::new(
+            robot,
+            &Task::Task1.footholds(robot),
+            skill.formulation.constraints.clone(),
+        );
+        let compiled = CompiledRows::new(&cons);
+        let plan = skill
+            .plan(&PlanRequest::new(Task::Task1.footholds(robot)))
+            .expect("plan");
+        let margin = margins(&PlannerSettings::default(), true);
+        let mut rng = Rng::new(3);
+        let z: Vec<f64> = plan
+            .coefficients()
+            .iter()
+            .map(|v| v + 0.05 * rng.uniform_in(-1.0, 1.0))
+            .collect();
+        let run = |m: ScanMode| {
+            let mut s = Scratch::default();
+            let st = scan(&skill.dense, &skill.dense_times, &compiled, &z, m, &mut s);
+            (st.max.to_bits(), st.worst, s.evaluations, s.new_rows)
+        };
+        let collect = Some((&margin, 1e-9));
+        let plain = run(mode(COARSE_STRIDE, collect, false));
+        let tabled = run(ScanMode {
+            coarse: Some(&skill.coarse),
+            ..mode(COARSE_STRIDE, collect, false)
+        });
+        assert!(!plain.3.is_empty(), "the perturbed plan violates rows");
+        assert_eq!(plain, tabled);
+        let all: Vec<usize> = (0..skill.dense.blocks()).collect();
+        let full = run(mode(1, collect, false));
+        let local = run(ScanMode {
+            blocks: Some(&all),
+            ..mode(1, collect, false)
+        });
+        assert_eq!(full, local);
     }
 }

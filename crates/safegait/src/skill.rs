@@ -28,6 +28,7 @@ use crate::learn::kmp::{
     BasisTable, KernelBasis, KmpConfig, accumulate_hessian, accumulate_linear,
 };
 use crate::learn::reference::Reference;
+use crate::planner::COARSE_STRIDE;
 use crate::qp::DenseQp;
 use crate::robot::{Robot, Side};
 use crate::state::{Eta, Mat9};
@@ -160,6 +161,9 @@ pub struct Skill {
     pub(crate) basis: Arc<KernelBasis>,
     pub(crate) grid: BasisTable,
     pub(crate) dense: BasisTable,
+    /// `dense` at the times of a coarse scan with the default stride
+    /// ([`COARSE_STRIDE`], see [`crate::planner::PlannerSettings::coarse_stride`]).
+    pub(crate) coarse: BasisTable,
     /// Phases and first-step offsets at the grid and dense times.
     pub(crate) grid_times: TimeTable,
     pub(crate) dense_times: TimeTable,
@@ -291,8 +295,9 @@ impl Skill {
                 .ok_or_else(|| LearnError::NotPositiveDefinite {
                     what: format!("GMR covariance at t = {t:.3} s"),
                 })?;
-            accumulate_hessian(&mut h, grid.at(k), r, &w);
-            accumulate_linear(&mut f_reference, grid.at(k), r, &w, &reference.mean[k]);
+            let bv = grid.values(k);
+            accumulate_hessian(&mut h, &bv, r, &w);
+            accumulate_linear(&mut f_reference, &bv, r, &w, &reference.mean[k]);
         }
         let desired_weight = Mat9::identity() / formulation.desired_variance;
         let desired_basis = dtimes.map(|t| basis.eval(t));
@@ -304,6 +309,7 @@ impl Skill {
         let qp = DenseQp::new(&h)?;
         let dense_t = time_grid(end, config.dense_dt_s);
         let dense = BasisTable::new(&basis, &dense_t);
+        let coarse = dense.every(COARSE_STRIDE);
         // Offsets depend on the robot and time only: any footholds will do.
         let probe = Constraints::new(
             robot,
@@ -322,6 +328,7 @@ impl Skill {
             basis: Arc::new(basis),
             grid,
             dense,
+            coarse,
             grid_times: grid_times_table,
             dense_times,
             desired_basis,
@@ -429,7 +436,7 @@ impl Skill {
             .iter()
             .map(|m| m.len() + m.len() * m.len() + 1)
             .sum();
-        (self.grid.values_len() + self.dense.values_len()) * f
+        (self.grid.values_len() + self.dense.values_len() + self.coarse.values_len()) * f
             + (self.grid_times.len() + self.dense_times.len()) * (f + 4 * f + 1)
             + 3 * n * n * f
             + self.basis.centers().len() * 3 * self.basis.rank() * f

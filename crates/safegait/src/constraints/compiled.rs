@@ -79,6 +79,23 @@ pub struct Template {
 }
 
 impl Template {
+    /// The non-zero terms `(coefficient, component of eta)` in the order `value` sums them.
+    #[inline(always)]
+    pub fn terms(&self) -> impl Iterator<Item = (f64, usize)> + '_ {
+        (0..self.nnz as usize).map(|j| (self.coef[j], self.idx[j] as usize))
+    }
+
+    /// For a DCM row, the axis of its bound and whether it is the upper one (right-hand side
+    /// `-region.max`; the lower one's is `region.min`); `None` for a constant bound `c`.
+    #[inline(always)]
+    pub fn dcm_bound(&self) -> Option<(usize, bool)> {
+        match self.rhs {
+            Rhs::Const => None,
+            Rhs::DcmLower(a) => Some((a, false)),
+            Rhs::DcmUpper(a) => Some((a, true)),
+        }
+    }
+
     /// `g^T eta`.
     #[inline]
     pub fn value(&self, eta: &Eta) -> f64 {
@@ -95,25 +112,9 @@ impl Template {
 pub struct CompiledRows<'c> {
     cons: &'c Constraints,
     phases: [Vec<Template>; 4],
-    blocks: [Block; 4],
+    /// Per phase, whether some row has a DCM bound.
+    dcm: [bool; 4],
 }
-
-/// The templates of one phase as dense columns, for [`CompiledRows::all_clear`].
-#[derive(Debug, Clone, Default)]
-struct Block {
-    /// `g[c * m + i]`: coefficient of `eta[c]` in row `i`.
-    g: Vec<f64>,
-    /// Components `c` with a non-zero coefficient in some row.
-    used: Vec<usize>,
-    /// Constant right-hand sides (DCM rows overwritten per time).
-    c: Vec<f64>,
-    /// DCM rows: (row, right-hand side).
-    dcm: Vec<(usize, Rhs)>,
-}
-
-/// Rows per phase that [`CompiledRows::all_clear`] screens at once (a phase has at most 8
-/// DCM, 12 CoP hull, 4 height, 4 omega and 4 friction rows).
-pub const SCREEN_ROWS: usize = 32;
 
 impl<'c> CompiledRows<'c> {
     /// Compile the rows of `cons`.
@@ -164,72 +165,14 @@ impl<'c> CompiledRows<'c> {
                 })
                 .collect::<Vec<Template>>()
         });
-        let blocks = std::array::from_fn(|p| {
-            let tpls = &phases[p];
-            let m = tpls.len();
-            let mut g = vec![0.0; 9 * m];
-            for (i, t) in tpls.iter().enumerate() {
-                for c in 0..9 {
-                    g[c * m + i] = t.row.g[c];
-                }
-            }
-            Block {
-                used: (0..9)
-                    .filter(|&c| tpls.iter().any(|t| t.row.g[c] != 0.0))
-                    .collect(),
-                g,
-                c: tpls.iter().map(|t| t.row.c).collect(),
-                dcm: tpls
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, t)| t.rhs != Rhs::Const)
-                    .map(|(i, t)| (i, t.rhs))
-                    .collect(),
-            }
-        });
-        CompiledRows {
-            cons,
-            phases,
-            blocks,
-        }
+        let dcm = std::array::from_fn(|p| phases[p].iter().any(|t| t.rhs != Rhs::Const));
+        CompiledRows { cons, phases, dcm }
     }
 
-    /// True when every row of `phase` has slack of at least `thr[i]` at `eta` (`thr` per
-    /// template of the phase): the planner's screen, which lets most grid times through with
-    /// a few vectorisable passes over the phase's rows instead of one sparse product, branch
-    /// and bookkeeping per row. False (look closer) for NaN and for phases with more than
-    /// [`SCREEN_ROWS`] rows.
+    /// Whether `phase` has rows with a DCM bound (which changes with the time).
     #[inline]
-    pub fn all_clear(&self, phase: Phase, eta: &Eta, regions: &[Interval; 2], thr: &[f64]) -> bool {
-        let b = &self.blocks[phase.index()];
-        let m = b.c.len();
-        if m > SCREEN_ROWS || thr.len() != m {
-            return false;
-        }
-        // v = g^T eta - c, starting from -c (per time for the DCM rows).
-        let mut v = [0.0f64; SCREEN_ROWS];
-        let v = &mut v[..m];
-        for (vi, ci) in v.iter_mut().zip(&b.c) {
-            *vi = -ci;
-        }
-        for &(i, r) in &b.dcm {
-            v[i] = match r {
-                Rhs::Const => -b.c[i],
-                Rhs::DcmLower(a) => -regions[a].min,
-                Rhs::DcmUpper(a) => regions[a].max,
-            };
-        }
-        for &c in &b.used {
-            let e = eta[c];
-            for (vi, gi) in v.iter_mut().zip(&b.g[c * m..(c + 1) * m]) {
-                *vi += gi * e;
-            }
-        }
-        let mut ok = true;
-        for (vi, ti) in v.iter().zip(thr) {
-            ok &= *vi >= *ti;
-        }
-        ok
+    pub fn has_dcm_rows(&self, phase: Phase) -> bool {
+        self.dcm[phase.index()]
     }
 
     /// The templates of a phase.
@@ -306,62 +249,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    /// The screen says "clear" exactly when every reference row's slack reaches its
-    /// threshold (up to rounding at the threshold itself), on states near and far from the
-    /// bounds.
-    #[test]
-    fn the_screen_agrees_with_the_reference_rows() {
-        let r = Robot::walker2();
-        let cons = Constraints::new(&r, &Task::Task2.footholds(&r), ConstraintSpec::safegait());
-        let times: Vec<f64> = (0..=1400).map(|k| k as f64 * 1e-3).collect();
-        let table = TimeTable::new(&times, &cons);
-        let compiled = CompiledRows::new(&cons);
-        let mut rng = crate::rng::Rng::new(5);
-        let (mut clear, mut blocked) = (0, 0);
-        for (k, &t) in times.iter().enumerate() {
-            let phase = table.phase(k);
-            let n = compiled.templates(phase).len();
-            assert!(n <= SCREEN_ROWS);
-            let poly = cons.support_polygon(t);
-            let support =
-                poly.vertices.iter().sum::<nalgebra::Vector2<f64>>() / poly.vertices.len() as f64;
-            for _ in 0..20 {
-                let spread = rng.uniform_in(0.0, 0.3);
-                let mut eta = Eta::zeros();
-                eta[0] = support.x + rng.uniform_in(-spread, spread);
-                eta[1] = support.y + rng.uniform_in(-spread, spread);
-                eta[2] = r.nominal_com_height_m + rng.uniform_in(-spread, spread);
-                for c in 3..9 {
-                    eta[c] = rng.uniform_in(-spread, spread);
-                }
-                let thr: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.01)).collect();
-                let reference = cons.rows(t);
-                let slack_ok = reference
-                    .iter()
-                    .zip(&thr)
-                    .all(|(row, th)| row.slack(&eta) >= *th);
-                let regions = compiled.dcm_regions(&table, k);
-                let screened = compiled.all_clear(phase, &eta, &regions, &thr);
-                let near = reference
-                    .iter()
-                    .zip(&thr)
-                    .any(|(row, th)| (row.slack(&eta) - th).abs() < 1e-12);
-                if !near {
-                    assert_eq!(screened, slack_ok, "t = {t}, eta = {eta:?}");
-                }
-                if screened {
-                    clear += 1;
-                } else {
-                    blocked += 1;
-                }
-            }
-        }
-        // Both outcomes occur, so the test can fail either way.
-        assert!(
-            clear > 100 && blocked > 100,
-            "clear {clear}, blocked {blocked}"
-        );
     }
 }

@@ -266,26 +266,127 @@ fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
     m.transpose().as_slice().to_vec()
 }
 
+/// Times per block of [`BasisTable::block_eta`]: the scans evaluate this many consecutive
+/// times at once, one SIMD lane per time.
+pub const LANES: usize = 8;
+
+/// One block of [`BasisTable::block_eta`]: `e[c][l]` is component `c` of `eta` at the block's
+/// `l`-th time.
+pub type EtaBlock = [[f64; LANES]; 9];
+
 /// Basis values at a fixed list of times, computed once per skill and reused by every plan.
+///
+/// Stored in blocks of [`LANES`] times with the times innermost: the scans
+/// ([`BasisTable::block_eta`]) multiply the values of consecutive times by the same
+/// coefficient, one SIMD lane per time. One time's values are gathered by
+/// [`BasisTable::values_into`] (for building a row, a few per plan).
 #[derive(Debug, Clone)]
 pub struct BasisTable {
     times: Vec<f64>,
     rank: usize,
-    vals: Vec<f64>,
+    /// `blocked[((b * 3 + d) * r + j) * LANES + l]`: derivative `d` of basis function `j` at
+    /// time `b * LANES + l` (zero past the last time).
+    blocked: Vec<f64>,
 }
 
 impl BasisTable {
     /// Tabulate `basis` at `times`.
     pub fn new(basis: &KernelBasis, times: &[f64]) -> Self {
         let r = basis.rank();
-        let mut vals = vec![0.0; times.len() * 3 * r];
+        let mut v = vec![0.0; 3 * r];
+        let mut blocked = vec![0.0; times.len().div_ceil(LANES) * 3 * r * LANES];
         for (k, &t) in times.iter().enumerate() {
-            basis.eval_into(t, &mut vals[k * 3 * r..(k + 1) * 3 * r]);
+            basis.eval_into(t, &mut v);
+            let (b, l) = (k / LANES, k % LANES);
+            for (dj, &x) in v.iter().enumerate() {
+                blocked[(b * 3 * r + dj) * LANES + l] = x;
+            }
         }
         BasisTable {
             times: times.to_vec(),
             rank: r,
-            vals,
+            blocked,
+        }
+    }
+
+    /// The table at every `stride`-th time and the last (the times a coarse scan visits,
+    /// see `planner::next_time`), copied from this one.
+    pub fn every(&self, stride: usize) -> Self {
+        let n = self.times.len();
+        let stride = stride.max(1);
+        let picks: Vec<usize> = if n == 0 {
+            Vec::new()
+        } else {
+            (0..n.div_ceil(stride))
+                .map(|c| c * stride)
+                .chain((!(n - 1).is_multiple_of(stride)).then_some(n - 1))
+                .collect()
+        };
+        let r = self.rank;
+        let mut blocked = vec![0.0; picks.len().div_ceil(LANES) * 3 * r * LANES];
+        for (c, &k) in picks.iter().enumerate() {
+            let (b, l) = (c / LANES, c % LANES);
+            let (b0, l0) = (k / LANES, k % LANES);
+            for dj in 0..3 * r {
+                blocked[(b * 3 * r + dj) * LANES + l] =
+                    self.blocked[(b0 * 3 * r + dj) * LANES + l0];
+            }
+        }
+        BasisTable {
+            times: picks.iter().map(|&k| self.times[k]).collect(),
+            rank: r,
+            blocked,
+        }
+    }
+
+    /// Basis values at the `k`-th time into `out` (layout of [`KernelBasis::eval_into`],
+    /// length `3 r`).
+    pub fn values_into(&self, k: usize, out: &mut [f64]) {
+        let r = self.rank;
+        let (b, l) = (k / LANES, k % LANES);
+        for (dj, o) in out.iter_mut().enumerate().take(3 * r) {
+            *o = self.blocked[(b * 3 * r + dj) * LANES + l];
+        }
+    }
+
+    /// [`BasisTable::values_into`] into a new vector.
+    pub fn values(&self, k: usize) -> Vec<f64> {
+        let mut out = vec![0.0; 3 * self.rank];
+        self.values_into(k, &mut out);
+        out
+    }
+
+    /// Number of blocks of [`LANES`] times (the last one may be partly past the end).
+    pub fn blocks(&self) -> usize {
+        self.times.len().div_ceil(LANES)
+    }
+
+    /// `eta = B(t) z` at the [`LANES`] times of block `b`, for `z = [z_x, z_y, z_z]`.
+    ///
+    /// The same sums in the same order as [`eta_from_basis`] (so the same bits), but with one
+    /// time per lane: eight times cost about as much as one did.
+    #[inline(always)]
+    pub fn block_eta(&self, b: usize, z: &[f64], out: &mut EtaBlock) {
+        let r = self.rank;
+        let blk = &self.blocked[b * 3 * r * LANES..(b + 1) * 3 * r * LANES];
+        let (zx, rest) = z.split_at(r);
+        let (zy, zz) = rest.split_at(r);
+        for d in 0..3 {
+            let mut ex = [0.0f64; LANES];
+            let mut ey = [0.0f64; LANES];
+            let mut ez = [0.0f64; LANES];
+            let cols = &blk[d * r * LANES..(d + 1) * r * LANES];
+            for (j, col) in cols.chunks_exact(LANES).enumerate() {
+                let (x, y, w) = (zx[j], zy[j], zz[j]);
+                for l in 0..LANES {
+                    ex[l] += col[l] * x;
+                    ey[l] += col[l] * y;
+                    ez[l] += col[l] * w;
+                }
+            }
+            out[3 * d] = ex;
+            out[3 * d + 1] = ey;
+            out[3 * d + 2] = ez;
         }
     }
 
@@ -304,12 +405,6 @@ impl BasisTable {
         self.times.is_empty()
     }
 
-    /// Basis values at the `k`-th time (layout of [`KernelBasis::eval_into`]).
-    pub fn at(&self, k: usize) -> &[f64] {
-        let n = 3 * self.rank;
-        &self.vals[k * n..(k + 1) * n]
-    }
-
     /// Basis functions per axis.
     pub fn rank(&self) -> usize {
         self.rank
@@ -317,7 +412,7 @@ impl BasisTable {
 
     /// Number of stored values.
     pub fn values_len(&self) -> usize {
-        self.vals.len()
+        self.blocked.len()
     }
 }
 

@@ -57,6 +57,7 @@
 use nalgebra::DMatrix;
 
 use super::QpError;
+use crate::simd;
 
 /// Marks a row that is not in the active set.
 const INACTIVE: usize = usize::MAX;
@@ -538,6 +539,11 @@ impl<'a> ActiveSetSolver<'a> {
     /// `DimensionMismatch` for an unknown row index; a deferred input error; a previous
     /// `Infeasible`.
     pub fn warm_start(&mut self, rows: &[usize]) -> Result<(), QpError> {
+        simd::dispatch(WarmStart(self, rows))
+    }
+
+    #[inline(always)]
+    fn warm_start_inline(&mut self, rows: &[usize]) -> Result<(), QpError> {
         self.check_usable()?;
         if let Some(&bad) = rows.iter().find(|&&i| i >= self.b.len()) {
             return Err(QpError::DimensionMismatch {
@@ -587,6 +593,11 @@ impl<'a> ActiveSetSolver<'a> {
     /// # Errors
     /// `Infeasible` with a Farkas certificate; `MaxIterations`; a deferred input error.
     pub fn solve(&mut self) -> Result<GiStatus, QpError> {
+        simd::dispatch(Solve(self))
+    }
+
+    #[inline(always)]
+    fn solve_inline(&mut self) -> Result<GiStatus, QpError> {
         self.check_usable()?;
         let n = self.qp.n;
         let mut iters = 0usize;
@@ -733,6 +744,7 @@ impl<'a> ActiveSetSolver<'a> {
 
     /// The most violated inactive row (violation measured in distance, `viol / |a_i|`)
     /// and the largest raw violation over all rows.
+    #[inline(always)]
     fn most_violated(&self) -> (Option<usize>, f64) {
         let n = self.qp.n;
         let xnorm = dot(&self.x, &self.x).sqrt();
@@ -776,6 +788,7 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// `d = J^T np`.
+    #[inline(always)]
     fn compute_d(&mut self) {
         let n = self.qp.n;
         for i in 0..n {
@@ -786,6 +799,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// Whether `np` (with `d = J^T np` computed) is linearly dependent on the active rows:
     /// `|d2|` (the part outside their span, in the `H^{-1}` metric) is at most a small
     /// fraction of `|d|`, or at the rounding level of computing `d` at all.
+    #[inline(always)]
     fn is_dependent(&self) -> bool {
         let q = self.active.len();
         let d2: f64 = self.d[q..].iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -796,6 +810,7 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Primal direction `z = J2 d2`.
+    #[inline(always)]
     fn compute_z(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
@@ -812,6 +827,7 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Dual direction `r = R^{-1} d1`.
+    #[inline(always)]
     fn compute_r(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
@@ -826,6 +842,7 @@ impl<'a> ActiveSetSolver<'a> {
 
     /// Append row `p` (oriented by `sgn`, multiplier `up`) to the active set, using
     /// `d = J^T n_p`: rotate `d[q..]` onto `d[q]` and apply the rotations to `J`.
+    #[inline(always)]
     fn add_active(&mut self, p: usize, sgn: f64, up: f64) {
         let n = self.qp.n;
         let q = self.active.len();
@@ -852,6 +869,7 @@ impl<'a> ActiveSetSolver<'a> {
 
     /// Remove active position `k`: shift the later columns of `R` left and restore its
     /// triangular form by rotations of rows of `R` (and the matching columns of `J`).
+    #[inline(always)]
     fn drop_active(&mut self, k: usize) {
         let n = self.qp.n;
         let q = self.active.len();
@@ -891,6 +909,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// With `x = J w` the objective becomes `1/2 |w|^2 + (J^T f)^T w` and the active rows
     /// `R^T w1 = b_A`, so `w1 = R^{-T} b_A`, `w2 = -J2^T f`, and the multipliers solve
     /// `R u = w1 + J1^T f`. This removes the drift of many incremental steps.
+    #[inline(always)]
     fn recompute_pair(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
@@ -936,6 +955,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// own rounding level, and the slack of `p` inferred through `r` inherits those errors
     /// weighted by `|r_k|`, which grow with the ill-conditioning of the active rows. A
     /// violation below that propagated level is indistinguishable from zero.
+    #[inline(always)]
     fn dependent_slack(&self, bp: f64) -> (f64, f64) {
         let xnorm = dot(&self.x, &self.x).sqrt();
         let mut sigma = bp;
@@ -950,6 +970,7 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Inequality multipliers that came out slightly negative from rounding are zero.
+    #[inline(always)]
     fn clamp_multipliers(&mut self) {
         for k in 0..self.active.len() {
             if !self.is_eq[self.active[k]] && self.u[k] < 0.0 {
@@ -985,10 +1006,32 @@ impl<'a> ActiveSetSolver<'a> {
     }
 }
 
+/// [`ActiveSetSolver::solve`] through [`simd::dispatch`].
+struct Solve<'s, 'a>(&'s mut ActiveSetSolver<'a>);
+
+impl simd::Kernel for Solve<'_, '_> {
+    type Output = Result<GiStatus, QpError>;
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        self.0.solve_inline()
+    }
+}
+
+/// [`ActiveSetSolver::warm_start`] through [`simd::dispatch`].
+struct WarmStart<'s, 'a, 'r>(&'s mut ActiveSetSolver<'a>, &'r [usize]);
+
+impl simd::Kernel for WarmStart<'_, '_, '_> {
+    type Output = Result<(), QpError>;
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        self.0.warm_start_inline(self.1)
+    }
+}
+
 /// `a^T b` with four running sums (combined as `(s0 + s1) + (s2 + s3)` plus the tail):
 /// one sum in sequence waits for each addition to finish, four keep the SIMD units busy.
 /// A fixed order all the same, so the result does not depend on the machine.
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -1009,6 +1052,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `[J_a, J_b] <- [c J_a + s J_b, -s J_a + c J_b]` for columns `a`, `b` of a column-major
 /// `n x n` matrix.
+#[inline(always)]
 fn rotate_columns(j: &mut [f64], n: usize, a: usize, b: usize, c: f64, s: f64) {
     debug_assert!(a < b);
     let (left, right) = j.split_at_mut(b * n);
