@@ -116,8 +116,15 @@ mod qp {
         let mut b = vec![0.0; m];
         for i in 0..m {
             let scale = 10f64.powf(g.range(-1.0, 1.0));
+            // A third of the rows are zero at the end and a third at the start, as the
+            // planner's rows of one axis are (the solver skips such entries).
+            let (lo, hi) = match g.below(3) {
+                0 => (0, n),
+                1 => (0, n.div_ceil(2)),
+                _ => (n / 3, n),
+            };
             let mut ax0 = 0.0;
-            for j in 0..n {
+            for j in lo..hi {
                 a[(i, j)] = scale * g.normal();
                 ax0 += a[(i, j)] * x0[j];
             }

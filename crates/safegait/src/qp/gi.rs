@@ -23,7 +23,8 @@
 //! Every full step strictly raises the objective, so (in exact arithmetic) no active set
 //! repeats and the method terminates. Numerical state: with `H = L L^T`, the matrix
 //! `J = L^{-T} Q` and upper-triangular `R` satisfy `J^T N_A = [R; 0]`; adding or dropping a
-//! row updates `J` and `R` by Givens rotations in `O(n^2)`, so `H` is factorised only once.
+//! row updates `J` and `R` by one Householder reflection (adding) or Givens rotations
+//! (dropping) in `O(n^2)`, so `H` is factorised only once.
 //!
 //! # Why incremental use works
 //!
@@ -327,6 +328,12 @@ pub struct ActiveSetSolver<'a> {
     /// Orientation of each active row: `+1`, or `-1` for an equality entered from above.
     sign: Vec<f64>,
 
+    /// Per row, the range `[lo, hi)` outside which it is zero: a constraint of one axis
+    /// is zero on the others' coefficients, and the products skip them.
+    span: Vec<(usize, usize)>,
+    /// The span of the row in `np`.
+    np_span: (usize, usize),
+
     // Work buffers.
     np: Vec<f64>,
     d: Vec<f64>,
@@ -365,6 +372,8 @@ impl<'a> ActiveSetSolver<'a> {
             active: Vec::with_capacity(n),
             u: Vec::with_capacity(n),
             sign: Vec::with_capacity(n),
+            span: Vec::new(),
+            np_span: (0, n),
             np: vec![0.0; n],
             d: vec![0.0; n],
             z: vec![0.0; n],
@@ -387,6 +396,7 @@ impl<'a> ActiveSetSolver<'a> {
         self.b.clear();
         self.is_eq.clear();
         self.norms.clear();
+        self.span.clear();
         self.max_norm = 0.0;
         self.pos.clear();
         self.redundant_at.clear();
@@ -447,6 +457,9 @@ impl<'a> ActiveSetSolver<'a> {
         }
         let row = &self.a[idx * n..(idx + 1) * n];
         let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let lo = row.iter().position(|v| *v != 0.0).unwrap_or(0);
+        let hi = row.iter().rposition(|v| *v != 0.0).map_or(lo, |h| h + 1);
+        self.span.push((lo, hi));
         self.max_norm = self.max_norm.max(norm);
         self.norms.push(norm);
         self.is_eq.push(is_eq);
@@ -564,6 +577,7 @@ impl<'a> ActiveSetSolver<'a> {
             for k in 0..n {
                 self.np[k] = self.a[i * n + k];
             }
+            self.np_span = self.span[i];
             self.compute_d();
             if self.is_dependent() {
                 continue;
@@ -646,6 +660,7 @@ impl<'a> ActiveSetSolver<'a> {
             for (npk, ak) in self.np.iter_mut().zip(row) {
                 *npk = sgn * ak;
             }
+            self.np_span = self.span[p];
             let mut bp = sgn * self.b[p];
             let mut up = 0.0;
             loop {
@@ -753,8 +768,9 @@ impl<'a> ActiveSetSolver<'a> {
         let mut best_score = 0.0;
         let mut max_viol: f64 = 0.0;
         for i in 0..self.b.len() {
-            let row = &self.a[i * n..(i + 1) * n];
-            let s = dot(row, &self.x) - self.b[i];
+            let (lo, hi) = self.span[i];
+            let row = &self.a[i * n + lo..i * n + hi];
+            let s = dot(row, &self.x[lo..hi]) - self.b[i];
             let viol = if self.is_eq[i] { s.abs() } else { -s };
             max_viol = max_viol.max(viol);
             if self.pos[i] != INACTIVE || self.redundant_at[i] == self.version {
@@ -791,8 +807,9 @@ impl<'a> ActiveSetSolver<'a> {
     #[inline(always)]
     fn compute_d(&mut self) {
         let n = self.qp.n;
+        let (lo, hi) = self.np_span;
         for i in 0..n {
-            self.d[i] = dot(&self.j[i * n..(i + 1) * n], &self.np);
+            self.d[i] = dot(&self.j[i * n + lo..i * n + hi], &self.np[lo..hi]);
         }
     }
 
@@ -841,21 +858,45 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Append row `p` (oriented by `sgn`, multiplier `up`) to the active set, using
-    /// `d = J^T n_p`: rotate `d[q..]` onto `d[q]` and apply the rotations to `J`.
+    /// `d = J^T n_p`: reflect `d[q..]` onto `d[q]` and apply the reflection to `J`.
     #[inline(always)]
     fn add_active(&mut self, p: usize, sgn: f64, up: f64) {
         let n = self.qp.n;
         let q = self.active.len();
-        for i in ((q + 1)..n).rev() {
-            let (a, b) = (self.d[i - 1], self.d[i]);
-            if b == 0.0 {
-                continue;
+        // One Householder reflection `P = I - beta v v^T` with `P d2 = |d2| e_1`, applied
+        // as `J2 <- J2 P`: two passes over `J2` (`w = J2 v`, then `J2 -= beta w v^T`), half
+        // the work of the `n - q - 1` Givens rotations it replaces, all of it column
+        // updates. `v_1` is formed without cancellation (`d_1 - |d2| = -|d2'|^2 / (d_1 +
+        // |d2|)` for `d_1 > 0`), and the diagonal of `R` comes out positive.
+        let tail: f64 = self.d[(q + 1)..n].iter().map(|v| v * v).sum();
+        if tail > 0.0 {
+            let d1 = self.d[q];
+            let sigma = (d1 * d1 + tail).sqrt();
+            let v1 = if d1 > 0.0 {
+                -tail / (d1 + sigma)
+            } else {
+                d1 - sigma
+            };
+            self.d[q] = v1;
+            let vtv = v1 * v1 + tail;
+            let beta = 2.0 / vtv;
+            self.work.fill(0.0);
+            for i in q..n {
+                let vi = self.d[i];
+                let col = &self.j[i * n..(i + 1) * n];
+                for (w, c) in self.work.iter_mut().zip(col) {
+                    *w += vi * c;
+                }
             }
-            let h = a.hypot(b);
-            let (c, s) = (a / h, b / h);
-            self.d[i - 1] = h;
-            self.d[i] = 0.0;
-            rotate_columns(&mut self.j, n, i - 1, i, c, s);
+            for i in q..n {
+                let f = beta * self.d[i];
+                let col = &mut self.j[i * n..(i + 1) * n];
+                for (c, w) in col.iter_mut().zip(&self.work) {
+                    *c -= f * w;
+                }
+            }
+            self.d[q] = sigma;
+            self.d[(q + 1)..n].fill(0.0);
         }
         for i in 0..=q {
             self.r[q * n + i] = self.d[i];
@@ -1118,7 +1159,7 @@ mod tests {
     }
 
     #[test]
-    fn givens_updates_keep_the_invariants() {
+    fn updates_keep_the_invariants() {
         let mut g = Gen(3);
         let n = 7;
         let m = DMatrix::from_fn(n, n, |_, _| g.normal());
@@ -1126,8 +1167,17 @@ mod tests {
         let qp = DenseQp::new(&h).unwrap();
         let f: Vec<f64> = (0..n).map(|_| 3.0 * g.normal()).collect();
         let mut s = ActiveSetSolver::new(&qp, &f, GiSettings::default());
-        for _ in 0..25 {
-            let a: Vec<f64> = (0..n).map(|_| g.normal()).collect();
+        for i in 0..25 {
+            // Some rows are zero at the start or the end (their spans skip those entries).
+            let a: Vec<f64> = (0..n)
+                .map(|k| {
+                    if (i % 3 == 1 && k < 2) || (i % 3 == 2 && k + 3 >= n) {
+                        0.0
+                    } else {
+                        g.normal()
+                    }
+                })
+                .collect();
             // x = 0 is feasible, so the problem is.
             s.add_row(&a, -g.normal().abs());
         }
@@ -1137,6 +1187,7 @@ mod tests {
             for k in 0..n {
                 s.np[k] = s.a[i * n + k];
             }
+            s.np_span = s.span[i];
             s.compute_d();
             s.add_active(i, 1.0, 0.0);
             check_invariants(&s, 1e-10);
