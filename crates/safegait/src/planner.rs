@@ -877,15 +877,17 @@ fn scan_block(
             Some((a, false)) => lo[a],
             Some((a, true)) => hi[a],
         };
-        let mut clear = screen;
         let th = st.thresh[tpl.family];
+        // One bit per lane of the block's phase whose slack is below the threshold (or
+        // NaN); fixed-length and branch-free, so it stays in vector registers.
+        let mut low = 0u32;
         for l in 0..LANES {
             slack[l] -= rhs[l];
+            let inside = l >= lanes.start && l < lanes.end;
+            let ok = slack[l] >= th;
+            low |= u32::from(inside && !ok) << l;
         }
-        for &sl in &slack[lanes.clone()] {
-            clear &= sl >= th;
-        }
-        if clear && st.open[pi] & (1u64 << i.min(63)) == 0 {
+        if screen && low == 0 && st.open[pi] & (1u64 << i.min(63)) == 0 {
             continue;
         }
         for l in lanes.clone() {

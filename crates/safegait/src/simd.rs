@@ -32,11 +32,21 @@ pub trait Kernel {
 pub fn dispatch<K: Kernel>(k: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: `avx512` only enables AVX-512F, which the CPU has just been found to have.
+            return unsafe { avx512(k) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: `avx2` only enables AVX2, which the CPU has just been found to have.
             return unsafe { avx2(k) };
         }
     }
+    k.run()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn avx512<K: Kernel>(k: K) -> K::Output {
     k.run()
 }
 

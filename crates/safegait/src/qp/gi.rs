@@ -1272,6 +1272,64 @@ mod tests {
         }
     }
 
+    /// The wide-vector path ([`simd::dispatch`]) and the baseline one give the same bits:
+    /// same iterates, same active set, on a problem with many active rows and drops.
+    #[test]
+    fn vector_width_does_not_change_the_bits() {
+        let mut g = Gen(17);
+        let n = 45;
+        let m = DMatrix::from_fn(n, n, |_, _| g.normal());
+        let h = &m * m.transpose() + DMatrix::identity(n, n);
+        let qp = DenseQp::new(&h).unwrap();
+        let f: Vec<f64> = (0..n).map(|_| 10.0 * g.normal()).collect();
+        let rows: Vec<(Vec<f64>, f64)> = (0..60)
+            .map(|i| {
+                let a = (0..n)
+                    .map(|k| {
+                        if i % 2 == 1 && k < 15 {
+                            0.0
+                        } else {
+                            g.normal()
+                        }
+                    })
+                    .collect();
+                (a, -g.normal().abs())
+            })
+            .collect();
+        let run = |wide: bool| {
+            let mut s = ActiveSetSolver::new(&qp, &f, GiSettings::default());
+            for (a, b) in &rows[..30] {
+                s.add_row(a, *b);
+            }
+            let warm = [0, 3, 5, 7];
+            if wide {
+                simd::dispatch(WarmStart(&mut s, &warm)).unwrap();
+                simd::dispatch(Solve(&mut s)).unwrap();
+            } else {
+                simd::baseline(WarmStart(&mut s, &warm)).unwrap();
+                simd::baseline(Solve(&mut s)).unwrap();
+            }
+            for (a, b) in &rows[30..] {
+                s.add_row(a, *b);
+            }
+            let status = if wide {
+                simd::dispatch(Solve(&mut s))
+            } else {
+                simd::baseline(Solve(&mut s))
+            }
+            .unwrap();
+            let bits: Vec<u64> = s.x().iter().map(|v| v.to_bits()).collect();
+            (bits, s.active_rows().to_vec(), status.iterations)
+        };
+        let (wide, base) = (run(true), run(false));
+        assert!(
+            wide.1.len() >= 5,
+            "too few active rows to test: {:?}",
+            wide.1
+        );
+        assert_eq!(wide, base);
+    }
+
     #[test]
     fn one_variable() {
         let h = DMatrix::from_element(1, 1, 4.0);
