@@ -1526,20 +1526,16 @@ mod tests {
     use super::*;
     use crate::footsteps::Task;
     use crate::rng::Rng;
-    use crate::robot::Robot;
-    use crate::skill::{LearnConfig, Skill};
+    use crate::skill::Skill;
 
-    fn skill() -> Skill {
-        let robot = Robot::walker2();
-        let demos = crate::demos::default_walker2_set().expect("shipped demonstrations");
-        Skill::learn(
-            &robot,
-            &demos,
-            &robot,
-            &LearnConfig::default(),
-            &crate::skill::Formulation::safegait(),
-        )
-        .expect("learn")
+    /// The default skill, the rows of `task` and the skill's plan of it.
+    fn task_problem(task: Task) -> (Skill, Constraints, Plan) {
+        let skill = crate::skill::test_skill();
+        let robot = &skill.robot;
+        let footholds = task.footholds(robot);
+        let cons = Constraints::new(robot, &footholds, skill.formulation.constraints.clone());
+        let plan = skill.plan(&PlanRequest::new(footholds)).expect("plan");
+        (skill, cons, plan)
     }
 
     fn mode(stride: usize, collect: Option<(&Margins, f64)>, keep: bool) -> ScanMode<'_> {
@@ -1561,17 +1557,8 @@ mod tests {
     /// bits as the baseline one.
     #[test]
     fn the_block_scan_matches_the_rows_time_by_time() {
-        let skill = skill();
-        let robot = &skill.robot;
-        let cons = Constraints::new(
-            robot,
-            &Task::Task2.footholds(robot),
-            skill.formulation.constraints.clone(),
-        );
+        let (skill, cons, plan) = task_problem(Task::Task2);
         let compiled = CompiledRows::new(&cons);
-        let plan = skill
-            .plan(&PlanRequest::new(Task::Task2.footholds(robot)))
-            .expect("plan");
         let r = skill.basis.rank();
         let mut rng = Rng::new(11);
         let times = skill.dense.times();
@@ -1631,21 +1618,12 @@ mod tests {
     }
 
     /// Coarse scans from the skill's coarse table visit the same times and collect the
-    /// same rows as coarse scans that evaluate each time alone, and local scans of every
-    /// block equal a full scan.
+    /// same rows as coarse scans that evaluate each time alone; local scans of every block
+    /// and scans without the block check equal a full scan.
     #[test]
     fn coarse_and_local_scans_match_their_plain_versions() {
-        let skill = skill();
-        let robot = &skill.robot;
-        let cons = Constraints::new(
-            robot,
-            &Task::Task1.footholds(robot),
-            skill.formulation.constraints.clone(),
-        );
+        let (skill, cons, plan) = task_problem(Task::Task1);
         let compiled = CompiledRows::new(&cons);
-        let plan = skill
-            .plan(&PlanRequest::new(Task::Task1.footholds(robot)))
-            .expect("plan");
         let margin = margins(&PlannerSettings::default(), true);
         let mut rng = Rng::new(3);
         let z: Vec<f64> = plan
@@ -1673,5 +1651,11 @@ mod tests {
             ..mode(1, collect, false)
         });
         assert_eq!(full, local);
+        // Looking at every row at every time gives the same rows as the block check.
+        let unscreened = run(ScanMode {
+            screen: false,
+            ..mode(1, collect, false)
+        });
+        assert_eq!(full, unscreened);
     }
 }

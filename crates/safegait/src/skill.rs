@@ -605,3 +605,18 @@ fn nearest(times: &[f64], t: f64) -> usize {
     }
     best
 }
+
+/// The default Walker2 skill (shipped demonstrations, `safegait` formulation) for unit tests.
+#[cfg(test)]
+pub(crate) fn test_skill() -> Skill {
+    let robot = Robot::walker2();
+    let set = crate::demos::default_walker2_set().expect("built-in demonstrations");
+    Skill::learn(
+        &robot,
+        &set,
+        &robot,
+        &LearnConfig::default(),
+        &Formulation::safegait(),
+    )
+    .expect("skill")
+}

@@ -4,21 +4,12 @@
 use super::figure::Item;
 use super::plan_plots;
 use super::plots::{self, labels};
+use crate::Task;
 use crate::planner::{Plan, PlanRequest};
-use crate::skill::{Formulation, LearnConfig, Skill};
-use crate::{Robot, Task};
+use crate::skill::Skill;
 
 fn skill() -> Skill {
-    let robot = Robot::walker2();
-    let set = crate::demos::default_walker2_set().expect("built-in demonstrations");
-    Skill::learn(
-        &robot,
-        &set,
-        &robot,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
-    )
-    .expect("skill")
+    crate::skill::test_skill()
 }
 
 fn plan(skill: &Skill, mirrored: bool) -> Plan {
