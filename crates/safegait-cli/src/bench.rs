@@ -38,7 +38,10 @@ fn machine() -> String {
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
-    format!("{cpu}, {cores} cores, single-threaded run")
+    format!(
+        "{cpu}, {cores} cores, single-threaded run, vectors: {}",
+        safegait::simd::path()
+    )
 }
 
 fn row(name: &str, s: &Summary) -> String {
