@@ -706,20 +706,21 @@ impl simd::Kernel for Scan<'_, '_> {
     type Output = Stats;
     #[inline(always)]
     fn run(self) -> Stats {
-        scan_inline(self.table, self.times, self.rows, self.z, self.mode, self.s)
+        scan_inline(self)
     }
 }
 
 /// [`scan`] without choosing the instructions: compiled into the caller.
 #[inline(always)]
-fn scan_inline(
-    table: &BasisTable,
-    times: &TimeTable,
-    rows: &CompiledRows,
-    z: &[f64],
-    mode: ScanMode,
-    s: &mut Scratch,
-) -> Stats {
+fn scan_inline(args: Scan) -> Stats {
+    let Scan {
+        table,
+        times,
+        rows,
+        z,
+        mode,
+        s,
+    } = args;
     let r = table.rank();
     let n = times.len();
     s.new_rows.clear();
@@ -787,10 +788,7 @@ fn scan_inline(
             for (l, kl) in ks.iter_mut().enumerate().take(m) {
                 *kl = ((b * LANES + l) * stride).min(n - 1);
             }
-            k = ks[m - 1] + 1;
-            if k < n {
-                k = next_time(k - 1, stride, n);
-            }
+            k = next_time(ks[m - 1], stride, n);
         } else {
             // Strided scans without a coarse table: dense ones stay in step with the blocks.
             let mut l = 0;

@@ -289,6 +289,13 @@ pub struct BasisTable {
     blocked: Vec<f64>,
 }
 
+/// Where value `dj = d * r + j` (derivative `d` of basis function `j`) of the `k`-th time
+/// sits in [`BasisTable`]'s blocked layout.
+#[inline(always)]
+fn blocked_index(r: usize, k: usize, dj: usize) -> usize {
+    ((k / LANES) * 3 * r + dj) * LANES + k % LANES
+}
+
 impl BasisTable {
     /// Tabulate `basis` at `times`.
     pub fn new(basis: &KernelBasis, times: &[f64]) -> Self {
@@ -297,9 +304,8 @@ impl BasisTable {
         let mut blocked = vec![0.0; times.len().div_ceil(LANES) * 3 * r * LANES];
         for (k, &t) in times.iter().enumerate() {
             basis.eval_into(t, &mut v);
-            let (b, l) = (k / LANES, k % LANES);
             for (dj, &x) in v.iter().enumerate() {
-                blocked[(b * 3 * r + dj) * LANES + l] = x;
+                blocked[blocked_index(r, k, dj)] = x;
             }
         }
         BasisTable {
@@ -325,11 +331,8 @@ impl BasisTable {
         let r = self.rank;
         let mut blocked = vec![0.0; picks.len().div_ceil(LANES) * 3 * r * LANES];
         for (c, &k) in picks.iter().enumerate() {
-            let (b, l) = (c / LANES, c % LANES);
-            let (b0, l0) = (k / LANES, k % LANES);
             for dj in 0..3 * r {
-                blocked[(b * 3 * r + dj) * LANES + l] =
-                    self.blocked[(b0 * 3 * r + dj) * LANES + l0];
+                blocked[blocked_index(r, c, dj)] = self.blocked[blocked_index(r, k, dj)];
             }
         }
         BasisTable {
@@ -343,9 +346,8 @@ impl BasisTable {
     /// length `3 r`).
     pub fn values_into(&self, k: usize, out: &mut [f64]) {
         let r = self.rank;
-        let (b, l) = (k / LANES, k % LANES);
         for (dj, o) in out.iter_mut().enumerate().take(3 * r) {
-            *o = self.blocked[(b * 3 * r + dj) * LANES + l];
+            *o = self.blocked[blocked_index(r, k, dj)];
         }
     }
 
