@@ -34,6 +34,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let requests = bench::replan_requests(&robot, &skill, Task::Task2, n, 1);
     let mut planner = skill.planner(settings);
+    // `REPEAT=k` replays the requests k times (for time profilers, which cannot leave out
+    // the cold plans that make the requests).
+    let repeat: usize = std::env::var("REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    for _ in 1..repeat {
+        replay(&mut planner, &requests)?;
+    }
     replay(&mut planner, &requests)
 }
 
@@ -63,6 +72,12 @@ fn replay(
         }
     }
     let m: Vec<f64> = cols.iter().map(|c| Summary::of(c).median).collect();
+    let all = Summary::of(&cols[0]);
+    let dense_mean = cols[5].iter().sum::<f64>() / cols[5].len().max(1) as f64;
+    println!(
+        "time p95 {:.3} p99 {:.3} max {:.3} ms; dense scans per plan {:.2}",
+        all.p95, all.p99, all.max, dense_mean
+    );
     println!(
         "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} local {} dense {} iterations {}",
         m[0], m[1], m[2], m[3], m[4], m[7], m[5], m[6]

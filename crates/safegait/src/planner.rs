@@ -19,7 +19,7 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::adapt::{DesiredPoint, desired_points_with_heights};
-use crate::constraints::compiled::{CompiledRows, TimeTable};
+use crate::constraints::compiled::{CompiledRows, Template, TimeTable};
 use crate::constraints::{ConstraintSpec, Constraints, Family, Label, Phase};
 use crate::diagnose::{self, Infeasibility};
 use crate::error::InputError;
@@ -849,46 +849,96 @@ fn scan_block(
 ) {
     let pi = phase.index();
     let tpls = rows.templates(phase);
-    // DCM bounds per time; the other rows' bounds are constants.
-    let mut lo = [[0.0f64; LANES]; 2];
-    let mut hi = [[0.0f64; LANES]; 2];
+    // DCM bounds per time ([lo_x, lo_y, -hi_x, -hi_y]); the other rows' bounds are constants.
+    let mut bounds = [[0.0f64; LANES]; 4];
     if rows.has_dcm_rows(phase) {
         for l in lanes.clone() {
-            let reg = rows.dcm_regions(times, ks[l]);
-            for a in 0..2 {
-                lo[a][l] = reg[a].min;
-                hi[a][l] = -reg[a].max;
+            let b = rows.dcm_bounds_at(times, phase, ks[l]);
+            for (c, v) in bounds.iter_mut().zip(b) {
+                c[l] = v;
             }
         }
     }
+    let inside: [bool; LANES] = std::array::from_fn(|l| lanes.contains(&l));
     for (i, tpl) in tpls.iter().enumerate() {
-        // slack = g^T eta - c, summed like `Template::value` and `CompiledRows::rhs`.
-        let mut slack = [0.0f64; LANES];
-        for (c, comp) in tpl.terms() {
-            let col = &e[comp];
-            for l in 0..LANES {
-                slack[l] += c * col[l];
-            }
-        }
-        let rhs = match tpl.dcm_bound() {
-            None => [tpl.row.c; LANES],
-            Some((a, false)) => lo[a],
-            Some((a, true)) => hi[a],
-        };
+        let slack = block_slack(tpl, e, &bounds);
         let th = st.thresh[tpl.family];
-        // One bit per lane of the block's phase whose slack is below the threshold (or
-        // NaN); fixed-length and branch-free, so it stays in vector registers.
-        let mut low = 0u32;
+        // Whether some lane of the block's phase has its slack below the threshold (or
+        // NaN): a fixed-length OR, which compiles to one vector compare and mask test.
+        let mut any_low = false;
         for l in 0..LANES {
-            slack[l] -= rhs[l];
-            let inside = l >= lanes.start && l < lanes.end;
             let ok = slack[l] >= th;
-            low |= u32::from(inside && !ok) << l;
+            any_low |= inside[l] & !ok;
         }
-        if screen && low == 0 && st.open[pi] & (1u64 << i.min(63)) == 0 {
+        if screen && !any_low && st.open[pi] & (1u64 << i.min(63)) == 0 {
             continue;
         }
-        for l in lanes.clone() {
+        look_lanes(tpl, i, phase, ks, lanes.clone(), e, &bounds, st, s, times);
+    }
+}
+
+/// `slack = g^T eta - c` of a template at the lanes of a block, summed like
+/// `Template::value` and `CompiledRows::rhs` (the arms spell out each number of terms, so
+/// the block stays in registers).
+#[inline(always)]
+fn block_slack(tpl: &Template, e: &EtaBlock, bounds: &[[f64; LANES]; 4]) -> [f64; LANES] {
+    let (coef, idx, nnz) = tpl.term_arrays();
+    let col = |j: usize| &e[usize::from(idx[j]).min(8)];
+    let mut slack = [0.0f64; LANES];
+    match nnz {
+        1 => {
+            let c0 = col(0);
+            for l in 0..LANES {
+                slack[l] = 0.0 + coef[0] * c0[l];
+            }
+        }
+        2 => {
+            let (c0, c1) = (col(0), col(1));
+            for l in 0..LANES {
+                slack[l] = 0.0 + coef[0] * c0[l] + coef[1] * c1[l];
+            }
+        }
+        _ => {
+            for j in 0..nnz.min(4) {
+                let cj = col(j);
+                for l in 0..LANES {
+                    slack[l] += coef[j] * cj[l];
+                }
+            }
+        }
+    }
+    let rhs = match tpl.dcm_bound() {
+        None => [tpl.row.c; LANES],
+        Some((a, false)) => bounds[a],
+        Some((a, true)) => bounds[2 + a],
+    };
+    for l in 0..LANES {
+        slack[l] -= rhs[l];
+    }
+    slack
+}
+
+/// The lanes of a block at which row `i` needs [`ScanState::look`]: the rare path of
+/// [`scan_block`], out of line so the screening loop keeps its values in registers. The
+/// slack is computed again, with the same operations, so it has the same bits.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn look_lanes(
+    tpl: &Template,
+    i: usize,
+    phase: Phase,
+    ks: &[usize; LANES],
+    lanes: std::ops::Range<usize>,
+    e: &EtaBlock,
+    bounds: &[[f64; LANES]; 4],
+    st: &mut ScanState,
+    s: &mut Scratch,
+    times: &TimeTable,
+) {
+    let pi = phase.index();
+    let slack = block_slack(tpl, e, bounds);
+    {
+        for l in lanes {
             if st.needs_look(pi, i, tpl.family, slack[l]) {
                 st.look(
                     phase,
@@ -1077,10 +1127,17 @@ impl<'s> Planner<'s> {
             let tpl = &compiled.templates(phase)[i];
             let mut row = compiled.row_at(tpl, times, k);
             row.c += margin[family_index(row.label.family)];
-            // `a` holds the row, then the basis values it is made of.
+            // `a` holds the row, then (for a table without its values by time) the basis
+            // values it is made of.
             let (a, bv) = a.split_at_mut(3 * r);
-            table.values_into(k, bv);
-            row_from_basis(&row.g, bv, r, a);
+            let values = match table.values_at(k) {
+                Some(v) => v,
+                None => {
+                    table.values_into(k, bv);
+                    &*bv
+                }
+            };
+            row_from_basis(&row.g, values, r, a);
             labels.push(row.label);
             keys.push((row.key, k));
             solver.add_row(a, row.c)
@@ -1139,10 +1196,17 @@ impl<'s> Planner<'s> {
         // Local refinement: after the coarse scans, the 1 ms times around the active rows.
         let mut local = false;
         let mut local_blocks: Vec<usize> = Vec::new();
+        // Whether rows were added since the last solve: a scan that adds none leaves the
+        // solution as it is, so the next, finer scan needs no solve before it.
+        let mut unsolved = true;
         while rounds < settings.max_rounds {
             rounds += 1;
             let t_qp = Instant::now();
-            let solved = self.solver.solve();
+            let solved = if unsolved {
+                self.solver.solve().map(|_| ())
+            } else {
+                Ok(())
+            };
             stages.qp += ms_since(t_qp);
             if let Err(e) = solved {
                 self.warm.clear();
@@ -1228,6 +1292,7 @@ impl<'s> Planner<'s> {
             }
             s.new_rows = new_rows;
             stages.generation += ms_since(t_gen);
+            unsolved = !s.new_rows.is_empty();
             if !s.new_rows.is_empty() {
                 continue;
             }
@@ -1324,11 +1389,23 @@ impl<'s> Planner<'s> {
         let mut dcm_sum = [0.0f64; 2];
         let mut dcm_n = 0usize;
         let tt = robot.step_time_s;
+        // A sole inside each phase's support polygon (the polygon itself in single support,
+        // one of the two feet of the hull in double support): a CoP inside it is inside the
+        // polygon, which four comparisons show without the polygon's edges.
+        let inner = |t: f64| match world_cons.phases.phase_at(t) {
+            Phase::Ss2 => &world_cons.next,
+            _ => &world_cons.current,
+        };
         for (&t, ec) in times_dense.iter().zip(&s.samples) {
             let ew = frame.to_world(ec);
             let w = world_cons.true_omega(t, &ew);
             let cop = Vector2::new(ew[0] - ew[6] / (w * w), ew[1] - ew[7] / (w * w));
-            let d = world_cons.support_polygon(t).distance_outside(cop);
+            let sole = inner(t);
+            let d = if sole.x_range().contains(cop.x, 0.0) && sole.y_range().contains(cop.y, 0.0) {
+                0.0
+            } else {
+                world_cons.support_polygon(t).distance_outside(cop)
+            };
             cop_out = cop_out.max(if d.is_nan() { f64::INFINITY } else { d });
             if t >= tt - 1e-9 {
                 let xi = [ew[0] + ew[3] / w, ew[1] + ew[4] / w];

@@ -514,6 +514,86 @@ mod qp {
         }
 
         #[test]
+        fn carried_factorisation_equals_cold_solves(
+            seed in any::<u64>(),
+            n in 2usize..=30,
+            m in 2usize..=100,
+            log_cond in 0.0f64..6.0,
+        ) {
+            // A chain of problems with the same rows and new bounds and linear terms, each
+            // warm-started with the previous active set (as the planner replans): the
+            // factorisation is carried over, and every solution is the cold one.
+            let mut g = Gen(seed);
+            let pr = random_problem(&mut g, n, m, 0, 10f64.powf(log_cond));
+            let qp = DenseQp::new(&pr.h).unwrap();
+            let settings = GiSettings { factor_reuse_limit: 1000, ..GiSettings::default() };
+            let mut s = ActiveSetSolver::new(&qp, &pr.f, settings);
+            add_all(&mut s, &pr);
+            s.solve().unwrap();
+            let mut prev = pr.clone();
+            for step in 0..20 {
+                let mut next = prev.clone();
+                for v in next.f.iter_mut() {
+                    *v += 0.1 * g.normal() * (1.0 + v.abs());
+                }
+                for v in next.b.iter_mut() {
+                    *v += 0.05 * g.normal() * (1.0 + v.abs());
+                }
+                let Ok(cold) = solve_gi(&next) else {
+                    // An infeasible perturbation: start the chain again from the last one.
+                    continue;
+                };
+                let order = s.active_rows().to_vec();
+                s.reset(&next.f);
+                add_all(&mut s, &next);
+                s.warm_start(&order).unwrap();
+                prop_assert_eq!(s.reused_rows(), order.len(), "step {}", step);
+                s.solve().unwrap();
+                let out = collect(&s, &next);
+                let xscale = 1.0 + inf_norm(&cold.x);
+                prop_assert!(max_diff(&out.x, &cold.x) / xscale <= 1e-8,
+                    "step {}: {}", step, max_diff(&out.x, &cold.x) / xscale);
+                assert_kkt(&next, &out.x, &out.y, &out.y_eq, 1e-8);
+                prev = next;
+            }
+        }
+
+        #[test]
+        fn a_changed_row_stops_the_carried_factorisation(
+            seed in any::<u64>(),
+            n in 3usize..=20,
+            m in 4usize..=60,
+        ) {
+            let mut g = Gen(seed);
+            let pr = random_problem(&mut g, n, m, 0, 100.0);
+            let qp = DenseQp::new(&pr.h).unwrap();
+            let mut s = ActiveSetSolver::new(&qp, &pr.f, GiSettings::default());
+            add_all(&mut s, &pr);
+            s.solve().unwrap();
+            let order = s.active_rows().to_vec();
+            prop_assume!(order.len() >= 2);
+            // The second active row moves: only the first keeps its factorisation.
+            let mut next = pr.clone();
+            let moved = order[1];
+            next.a[(moved, 0)] += 0.25;
+            let Ok(cold) = solve_gi(&next) else { return Ok(()) };
+            s.reset(&next.f);
+            add_all(&mut s, &next);
+            s.warm_start(&order).unwrap();
+            prop_assert_eq!(s.reused_rows(), 1);
+            s.solve().unwrap();
+            let xscale = 1.0 + inf_norm(&cold.x);
+            prop_assert!(max_diff(s.x(), &cold.x) / xscale <= 1e-8);
+
+            // Without a warm start the kept factorisation is dropped, not misused.
+            s.reset(&pr.f);
+            add_all(&mut s, &pr);
+            s.solve().unwrap();
+            let cold0 = solve_gi(&pr).unwrap();
+            prop_assert!(max_diff(s.x(), &cold0.x) / (1.0 + inf_norm(&cold0.x)) <= 1e-8);
+        }
+
+        #[test]
         fn warm_start_between_incremental_solves(
             seed in any::<u64>(),
             n in 2usize..=30,

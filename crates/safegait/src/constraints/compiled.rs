@@ -85,6 +85,12 @@ impl Template {
         (0..self.nnz as usize).map(|j| (self.coef[j], self.idx[j] as usize))
     }
 
+    /// The terms as fixed arrays `(coef, idx, nnz)` (entries past `nnz` unused).
+    #[inline(always)]
+    pub fn term_arrays(&self) -> (&[f64; 4], &[u8; 4], usize) {
+        (&self.coef, &self.idx, self.nnz as usize)
+    }
+
     /// For a DCM row, the axis of its bound and whether it is the upper one (right-hand side
     /// `-region.max`; the lower one's is `region.min`); `None` for a constant bound `c`.
     #[inline(always)]
@@ -114,6 +120,58 @@ pub struct CompiledRows<'c> {
     phases: [Vec<Template>; 4],
     /// Per phase, whether some row has a DCM bound.
     dcm: [bool; 4],
+    /// Per phase, the DCM bounds in closed form (see [`CompiledRows::dcm_bounds_at`]).
+    bounds: [DcmBounds; 4],
+}
+
+/// The DCM region of one phase as `[min(p_lo_a, c_lo_a + s_a.min), max(p_hi_a, c_hi_a +
+/// s_a.max)]` per axis `a`, with `s` the first step's offsets at the time when `uses_s`
+/// (1st DS and SS), and without them otherwise: [`dcm::region_with`] with the footholds'
+/// ranges worked out once per plan instead of at every scanned time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DcmBounds {
+    p_lo: [f64; 2],
+    c_lo: [f64; 2],
+    p_hi: [f64; 2],
+    c_hi: [f64; 2],
+    uses_s: bool,
+}
+
+impl DcmBounds {
+    fn of(cons: &Constraints, phase: Phase) -> Self {
+        let mut b = DcmBounds {
+            p_lo: [f64::INFINITY; 2],
+            c_lo: [0.0; 2],
+            p_hi: [f64::NEG_INFINITY; 2],
+            c_hi: [0.0; 2],
+            uses_s: matches!(phase, Phase::Ds1 | Phase::Ss1),
+        };
+        for a in 0..2 {
+            let (prev, cur) = if a == 0 {
+                (cons.previous.x_range(), cons.current.x_range())
+            } else {
+                (cons.previous.y_range(), cons.current.y_range())
+            };
+            match phase {
+                Phase::Ds1 => {
+                    b.p_lo[a] = prev.min;
+                    b.p_hi[a] = prev.max;
+                    b.c_lo[a] = cur.min;
+                    b.c_hi[a] = cur.max;
+                }
+                Phase::Ss1 => {
+                    b.c_lo[a] = cur.min;
+                    b.c_hi[a] = cur.max;
+                }
+                Phase::Ds2 | Phase::Ss2 => {
+                    let r = dcm::region_with(cons, phase, a, Interval::new(0.0, 0.0));
+                    b.c_lo[a] = r.min;
+                    b.c_hi[a] = r.max;
+                }
+            }
+        }
+        b
+    }
 }
 
 impl<'c> CompiledRows<'c> {
@@ -166,7 +224,13 @@ impl<'c> CompiledRows<'c> {
                 .collect::<Vec<Template>>()
         });
         let dcm = std::array::from_fn(|p| phases[p].iter().any(|t| t.rhs != Rhs::Const));
-        CompiledRows { cons, phases, dcm }
+        let bounds = Phase::ALL.map(|phase| DcmBounds::of(cons, phase));
+        CompiledRows {
+            cons,
+            phases,
+            dcm,
+            bounds,
+        }
     }
 
     /// Whether `phase` has rows with a DCM bound (which changes with the time).
@@ -189,6 +253,25 @@ impl<'c> CompiledRows<'c> {
             dcm::region_with(self.cons, phase, 0, s[0]),
             dcm::region_with(self.cons, phase, 1, s[1]),
         ]
+    }
+
+    /// The right-hand sides of the DCM rows at time index `k` of `table` (phase `phase`):
+    /// `[region_x.min, region_y.min, -region_x.max, -region_y.max]`, the same values as
+    /// [`CompiledRows::dcm_regions`] (the planner's scans call this at every time).
+    #[inline(always)]
+    pub fn dcm_bounds_at(&self, table: &TimeTable, phase: Phase, k: usize) -> [f64; 4] {
+        let b = &self.bounds[phase.index()];
+        if b.uses_s {
+            let s = &table.s_first[k];
+            [
+                b.p_lo[0].min(b.c_lo[0] + s[0].min),
+                b.p_lo[1].min(b.c_lo[1] + s[1].min),
+                -b.p_hi[0].max(b.c_hi[0] + s[0].max),
+                -b.p_hi[1].max(b.c_hi[1] + s[1].max),
+            ]
+        } else {
+            [b.c_lo[0], b.c_lo[1], -b.c_hi[0], -b.c_hi[1]]
+        }
     }
 
     /// Right-hand side of a template given the DCM regions at its time.
@@ -230,6 +313,11 @@ mod tests {
                 let table = TimeTable::new(&times, &cons);
                 let compiled = CompiledRows::new(&cons);
                 for (k, &t) in times.iter().enumerate() {
+                    // The scans' closed-form DCM bounds are the regions, bit for bit.
+                    let reg = compiled.dcm_regions(&table, k);
+                    let fast = compiled.dcm_bounds_at(&table, table.phase(k), k);
+                    let slow = [reg[0].min, reg[1].min, -reg[0].max, -reg[1].max];
+                    assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits), "t={t}");
                     let reference = cons.rows(t);
                     let tpls = compiled.templates(table.phase(k));
                     assert_eq!(reference.len(), tpls.len(), "t={t}");

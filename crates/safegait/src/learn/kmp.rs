@@ -278,8 +278,11 @@ pub type EtaBlock = [[f64; LANES]; 9];
 ///
 /// Stored in blocks of [`LANES`] times with the times innermost: the scans
 /// ([`BasisTable::block_eta`]) multiply the values of consecutive times by the same
-/// coefficient, one SIMD lane per time. One time's values are gathered by
-/// [`BasisTable::values_into`] (for building a row, a few per plan).
+/// coefficient, one SIMD lane per time. Tables made by [`BasisTable::new`] also keep the
+/// values time by time ([`BasisTable::values_at`]): building a row reads one time's values,
+/// which in the blocked layout lie one per cache line (243 lines at rank 27), from a table
+/// too large to stay in the cache between plans; time by time they are 31 lines, and a row
+/// reads only the derivatives it uses.
 #[derive(Debug, Clone)]
 pub struct BasisTable {
     times: Vec<f64>,
@@ -287,6 +290,9 @@ pub struct BasisTable {
     /// `blocked[((b * 3 + d) * r + j) * LANES + l]`: derivative `d` of basis function `j` at
     /// time `b * LANES + l` (zero past the last time).
     blocked: Vec<f64>,
+    /// `by_time[k * 3 r + d * r + j]` (layout of [`KernelBasis::eval_into`] per time); empty
+    /// for the tables of [`BasisTable::every`], which only the scans read.
+    by_time: Vec<f64>,
 }
 
 /// Where value `dj = d * r + j` (derivative `d` of basis function `j`) of the `k`-th time
@@ -302,16 +308,19 @@ impl BasisTable {
         let r = basis.rank();
         let mut v = vec![0.0; 3 * r];
         let mut blocked = vec![0.0; times.len().div_ceil(LANES) * 3 * r * LANES];
+        let mut by_time = Vec::with_capacity(times.len() * 3 * r);
         for (k, &t) in times.iter().enumerate() {
             basis.eval_into(t, &mut v);
             for (dj, &x) in v.iter().enumerate() {
                 blocked[blocked_index(r, k, dj)] = x;
             }
+            by_time.extend_from_slice(&v);
         }
         BasisTable {
             times: times.to_vec(),
             rank: r,
             blocked,
+            by_time,
         }
     }
 
@@ -339,6 +348,7 @@ impl BasisTable {
             times: picks.iter().map(|&k| self.times[k]).collect(),
             rank: r,
             blocked,
+            by_time: Vec::new(),
         }
     }
 
@@ -346,9 +356,22 @@ impl BasisTable {
     /// length `3 r`).
     pub fn values_into(&self, k: usize, out: &mut [f64]) {
         let r = self.rank;
+        if let Some(v) = self.values_at(k) {
+            let m = out.len().min(3 * r);
+            out[..m].copy_from_slice(&v[..m]);
+            return;
+        }
         for (dj, o) in out.iter_mut().enumerate().take(3 * r) {
             *o = self.blocked[blocked_index(r, k, dj)];
         }
+    }
+
+    /// Basis values at the `k`-th time (layout of [`KernelBasis::eval_into`], length `3 r`),
+    /// without copying; `None` for the tables of [`BasisTable::every`].
+    #[inline]
+    pub fn values_at(&self, k: usize) -> Option<&[f64]> {
+        let w = 3 * self.rank;
+        self.by_time.get(k * w..(k + 1) * w)
     }
 
     /// [`BasisTable::values_into`] into a new vector.
@@ -414,7 +437,7 @@ impl BasisTable {
 
     /// Number of stored values.
     pub fn values_len(&self) -> usize {
-        self.blocked.len()
+        self.blocked.len() + self.by_time.len()
     }
 }
 

@@ -95,9 +95,7 @@ const ZERO_ROW_REL: f64 = 1e-10;
 pub struct DenseQp {
     n: usize,
     h: DMatrix<f64>,
-    /// Lower Cholesky factor, column-major.
-    l: Vec<f64>,
-    /// `L^{-T}` (upper triangular), column-major.
+    /// `L^{-T}` for the lower Cholesky factor `L` of `H` (upper triangular), column-major.
     j0: Vec<f64>,
     /// Frobenius norm of `J0`; invariant under the orthogonal updates of `J`, it bounds the
     /// rounding error of `J^T a` and so sets the floor of the dependence test.
@@ -192,7 +190,6 @@ impl DenseQp {
         Ok(Self {
             n,
             h: hs,
-            l,
             j0,
             j_norm,
         })
@@ -208,7 +205,7 @@ impl DenseQp {
         &self.h
     }
 
-    /// `out = -H^{-1} f`, by two triangular solves with the stored factor.
+    /// `out = -H^{-1} f`, from the stored `L^{-T}`.
     ///
     /// # Panics
     /// If `f` or `out` does not have length [`n`](Self::n) (a caller bug, like
@@ -217,22 +214,20 @@ impl DenseQp {
         let n = self.n;
         assert_eq!(f.len(), n, "f must have length n");
         assert_eq!(out.len(), n, "out must have length n");
-        let l = &self.l;
-        // L y = -f
-        for i in 0..n {
-            let mut s = -f[i];
-            for k in 0..i {
-                s -= l[k * n + i] * out[k];
+        // x = -H^{-1} f = -J0 (J0^T f) with the upper-triangular J0 = L^{-T}: one pass of
+        // contiguous dot products down J0's columns, one of column updates. Triangular
+        // solves with L would walk its rows with stride n, one dependent subtraction after
+        // the other (measured 3 % of a warm replan).
+        let j0 = &self.j0;
+        out.fill(0.0);
+        for c in 0..n {
+            let col = &j0[c * n..c * n + c + 1];
+            let w = -dot(col, &f[..=c]);
+            if w != 0.0 {
+                for (o, v) in out.iter_mut().zip(col) {
+                    *o += w * v;
+                }
             }
-            out[i] = s / l[i * n + i];
-        }
-        // L^T x = y
-        for i in (0..n).rev() {
-            let mut s = out[i];
-            for k in (i + 1)..n {
-                s -= l[i * n + k] * out[k];
-            }
-            out[i] = s / l[i * n + i];
         }
     }
 
@@ -262,6 +257,12 @@ pub struct GiSettings {
     /// Limit on Goldfarb–Idnani iterations (added or dropped rows) per call of
     /// [`ActiveSetSolver::solve`].
     pub max_iterations: usize,
+    /// How many consecutive [`ActiveSetSolver::reset`]s may carry the factorisation of the
+    /// active rows over to the next problem (see [`ActiveSetSolver::warm_start`]); 0 never
+    /// does. Orthogonal updates are backward stable, so the drift of `J^T H J = I` grows
+    /// slowly with the number of updates; the limit bounds it anyway by starting afresh from
+    /// `L^{-T}` every so often.
+    pub factor_reuse_limit: usize,
 }
 
 impl Default for GiSettings {
@@ -269,6 +270,7 @@ impl Default for GiSettings {
         Self {
             feasibility_tol: 1e-10,
             max_iterations: 50_000,
+            factor_reuse_limit: 64,
         }
     }
 }
@@ -340,6 +342,18 @@ pub struct ActiveSetSolver<'a> {
     z: Vec<f64>,
     rdir: Vec<f64>,
     work: Vec<f64>,
+    /// `work` holds `J2 v` for the current `d` and `J` (see [`Self::compute_z`]).
+    w_ready: bool,
+
+    /// The active rows (`q x n`, row-major, in activation order) of the problem before the
+    /// last `reset`, whose factorisation `J`, `R` still holds (`kept_q` rows; 0: `J` was
+    /// reset to `L^{-T}`). Taken up by `warm_start`, dropped by `solve`.
+    kept: Vec<f64>,
+    kept_q: usize,
+    /// Consecutive resets that carried the factorisation over.
+    carried: usize,
+    /// Rows of the last `warm_start` whose factorisation was reused.
+    reused: usize,
 
     iterations: usize,
     /// Incremented whenever the active set changes.
@@ -379,6 +393,11 @@ impl<'a> ActiveSetSolver<'a> {
             z: vec![0.0; n],
             rdir: vec![0.0; n],
             work: vec![0.0; n],
+            w_ready: false,
+            kept: Vec::new(),
+            kept_q: 0,
+            carried: 0,
+            reused: 0,
             iterations: 0,
             version: 0,
             redundant_at: Vec::new(),
@@ -390,8 +409,36 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Start over with linear term `f`: drop all rows and the active set, keep capacity.
+    ///
+    /// The factorisation of the dropped active set is kept (up to
+    /// [`GiSettings::factor_reuse_limit`] times in a row): `J` and `R` depend only on `H`
+    /// and the active rows, not on `f` or the bounds, so when the next problem's
+    /// [`warm_start`](Self::warm_start) lists the same rows first they are reused instead of
+    /// being added again one reflection at a time.
     pub fn reset(&mut self, f: &[f64]) {
         let n = self.qp.n;
+        self.kept.clear();
+        self.kept_q = 0;
+        self.reused = 0;
+        let usable = self.input_error.is_none() && self.infeasible.is_none();
+        if usable && !self.active.is_empty() && self.carried < self.settings.factor_reuse_limit {
+            // Inequalities in activation order, up to the first equality or reversed row
+            // (a later `warm_start` adds its rows as inequalities).
+            for k in 0..self.active.len() {
+                let row = self.active[k];
+                if self.is_eq[row] || self.sign[k] != 1.0 {
+                    break;
+                }
+                self.kept.extend_from_slice(&self.a[row * n..(row + 1) * n]);
+                self.kept_q += 1;
+            }
+        }
+        if self.kept_q > 0 {
+            self.carried += 1;
+        } else {
+            self.j.copy_from_slice(&self.qp.j0);
+            self.carried = 0;
+        }
         self.a.clear();
         self.b.clear();
         self.is_eq.clear();
@@ -404,7 +451,6 @@ impl<'a> ActiveSetSolver<'a> {
         self.active.clear();
         self.u.clear();
         self.sign.clear();
-        self.j.copy_from_slice(&self.qp.j0);
         self.iterations = 0;
         self.input_error = None;
         self.infeasible = None;
@@ -421,6 +467,50 @@ impl<'a> ActiveSetSolver<'a> {
             self.f.extend_from_slice(f);
         }
         self.qp.unconstrained_minimizer(&self.f, &mut self.x);
+    }
+
+    /// Forget a factorisation kept by `reset`: `J = L^{-T}` for the empty active set.
+    fn drop_kept(&mut self) {
+        if self.kept_q > 0 {
+            self.kept_q = 0;
+            self.kept.clear();
+            self.carried = 0;
+            self.j.copy_from_slice(&self.qp.j0);
+        }
+    }
+
+    /// Take up a factorisation kept by `reset` for the longest prefix of `rows` that are
+    /// the kept rows, bit for bit and in the same order; returns its length.
+    fn adopt_kept(&mut self, rows: &[usize]) -> usize {
+        let n = self.qp.n;
+        let mut m = 0;
+        while m < self.kept_q && m < rows.len() {
+            let i = rows[m];
+            let same = self.pos[i] == INACTIVE
+                && !self.is_eq[i]
+                && self.a[i * n..(i + 1) * n] == self.kept[m * n..(m + 1) * n];
+            if !same {
+                break;
+            }
+            // Mark it now so a repeated index later in `rows` does not match again.
+            self.pos[i] = m;
+            m += 1;
+        }
+        self.reused = m;
+        if m == 0 {
+            self.drop_kept();
+            return 0;
+        }
+        // The leading `m` columns of `R` (and all of `J`) factorise the first `m` kept rows.
+        for &i in &rows[..m] {
+            self.active.push(i);
+            self.u.push(0.0);
+            self.sign.push(1.0);
+        }
+        self.kept_q = 0;
+        self.kept.clear();
+        self.version = self.version.wrapping_add(1);
+        m
     }
 
     /// Add the candidate inequality `a^T x >= b` and return its index. Does not solve.
@@ -456,7 +546,7 @@ impl<'a> ActiveSetSolver<'a> {
             self.b.push(b);
         }
         let row = &self.a[idx * n..(idx + 1) * n];
-        let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm = dot(row, row).sqrt();
         let lo = row.iter().position(|v| *v != 0.0).unwrap_or(0);
         let hi = row.iter().rposition(|v| *v != 0.0).map_or(lo, |h| h + 1);
         self.span.push((lo, hi));
@@ -501,6 +591,12 @@ impl<'a> ActiveSetSolver<'a> {
     /// step, which is where a cold solve spends its time.
     pub fn iterations(&self) -> usize {
         self.iterations
+    }
+
+    /// How many rows of the last [`warm_start`](Self::warm_start) took their factorisation
+    /// over from the problem before the last [`reset`](Self::reset) (0 after `reset`).
+    pub fn reused_rows(&self) -> usize {
+        self.reused
     }
 
     /// Number of rows added since `new` / `reset`.
@@ -567,7 +663,8 @@ impl<'a> ActiveSetSolver<'a> {
             });
         }
         let n = self.qp.n;
-        for &i in rows {
+        let reused = self.adopt_kept(rows);
+        for &i in &rows[reused..] {
             if self.active.len() >= n {
                 break;
             }
@@ -613,6 +710,7 @@ impl<'a> ActiveSetSolver<'a> {
     #[inline(always)]
     fn solve_inline(&mut self) -> Result<GiStatus, QpError> {
         self.check_usable()?;
+        self.drop_kept();
         let n = self.qp.n;
         let mut iters = 0usize;
         let mut dependent_steps = 0usize;
@@ -808,6 +906,7 @@ impl<'a> ActiveSetSolver<'a> {
     fn compute_d(&mut self) {
         let n = self.qp.n;
         let (lo, hi) = self.np_span;
+        self.w_ready = false;
         for i in 0..n {
             self.d[i] = dot(&self.j[i * n + lo..i * n + hi], &self.np[lo..hi]);
         }
@@ -826,20 +925,76 @@ impl<'a> ActiveSetSolver<'a> {
         d2 <= DEPENDENCE_REL_TOL * dn + floor
     }
 
-    /// Primal direction `z = J2 d2`.
+    /// Primal direction `z = J2 d2`, and in the same pass over `J2` the product `w = J2 v`
+    /// with the Householder vector `v` that would add the entering row ([`Self::add_active`]
+    /// on a full step).
+    ///
+    /// `J` (`n^2` values, 52 KB at `n = 81`) does not fit in the L1 cache, so a pass over it
+    /// costs its memory traffic more than its arithmetic; computing `w` here, where `J2` is
+    /// read anyway, leaves the full step one pass (the rank-one update) instead of two. The
+    /// sums run in the order `add_active` would use, so the bits are the same.
     #[inline(always)]
     fn compute_z(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
         self.z.fill(0.0);
-        for i in q..n {
-            let di = self.d[i];
-            if di != 0.0 {
-                let col = &self.j[i * n..(i + 1) * n];
-                for (zk, jk) in self.z.iter_mut().zip(col) {
-                    *zk += di * jk;
+        self.work.fill(0.0);
+        let Some((v1, _, _)) = self.householder() else {
+            for i in q..n {
+                let di = self.d[i];
+                if di != 0.0 {
+                    let col = &self.j[i * n..(i + 1) * n];
+                    for (zk, jk) in self.z.iter_mut().zip(col) {
+                        *zk += di * jk;
+                    }
                 }
             }
+            self.w_ready = false;
+            return;
+        };
+        for i in q..n {
+            let di = self.d[i];
+            let vi = if i == q { v1 } else { di };
+            let col = &self.j[i * n..(i + 1) * n];
+            if di != 0.0 {
+                for ((zk, wk), jk) in self.z.iter_mut().zip(self.work.iter_mut()).zip(col) {
+                    *zk += di * jk;
+                    *wk += vi * jk;
+                }
+            } else {
+                for (wk, jk) in self.work.iter_mut().zip(col) {
+                    *wk += vi * jk;
+                }
+            }
+        }
+        self.w_ready = true;
+    }
+
+    /// The reflection `P = I - beta v v^T` with `P d2 = |d2| e_1` for the current `d`, as
+    /// `(v_1, beta, |d2|)` (`v` is `d2` with its first entry replaced by `v_1`), or `None`
+    /// when `d2` is already along `e_1`. `v_1` is formed without cancellation
+    /// (`d_1 - |d2| = -|d2'|^2 / (d_1 + |d2|)` for `d_1 > 0`), and the diagonal of `R`
+    /// comes out positive.
+    #[inline(always)]
+    fn householder(&self) -> Option<(f64, f64, f64)> {
+        let n = self.qp.n;
+        let q = self.active.len();
+        if q >= n {
+            return None;
+        }
+        let tail: f64 = self.d[(q + 1)..n].iter().map(|v| v * v).sum();
+        if tail > 0.0 {
+            let d1 = self.d[q];
+            let sigma = (d1 * d1 + tail).sqrt();
+            let v1 = if d1 > 0.0 {
+                -tail / (d1 + sigma)
+            } else {
+                d1 - sigma
+            };
+            let vtv = v1 * v1 + tail;
+            Some((v1, 2.0 / vtv, sigma))
+        } else {
+            None
         }
     }
 
@@ -863,29 +1018,20 @@ impl<'a> ActiveSetSolver<'a> {
     fn add_active(&mut self, p: usize, sgn: f64, up: f64) {
         let n = self.qp.n;
         let q = self.active.len();
-        // One Householder reflection `P = I - beta v v^T` with `P d2 = |d2| e_1`, applied
-        // as `J2 <- J2 P`: two passes over `J2` (`w = J2 v`, then `J2 -= beta w v^T`), half
-        // the work of the `n - q - 1` Givens rotations it replaces, all of it column
-        // updates. `v_1` is formed without cancellation (`d_1 - |d2| = -|d2'|^2 / (d_1 +
-        // |d2|)` for `d_1 > 0`), and the diagonal of `R` comes out positive.
-        let tail: f64 = self.d[(q + 1)..n].iter().map(|v| v * v).sum();
-        if tail > 0.0 {
-            let d1 = self.d[q];
-            let sigma = (d1 * d1 + tail).sqrt();
-            let v1 = if d1 > 0.0 {
-                -tail / (d1 + sigma)
-            } else {
-                d1 - sigma
-            };
+        // One Householder reflection ([`Self::householder`]) applied as `J2 <- J2 P`: `w =
+        // J2 v` (already computed by `compute_z` on the solver's full steps), then `J2 -=
+        // beta w v^T`; half the work of the `n - q - 1` Givens rotations it replaces, all of
+        // it column updates.
+        if let Some((v1, beta, sigma)) = self.householder() {
             self.d[q] = v1;
-            let vtv = v1 * v1 + tail;
-            let beta = 2.0 / vtv;
-            self.work.fill(0.0);
-            for i in q..n {
-                let vi = self.d[i];
-                let col = &self.j[i * n..(i + 1) * n];
-                for (w, c) in self.work.iter_mut().zip(col) {
-                    *w += vi * c;
+            if !self.w_ready {
+                self.work.fill(0.0);
+                for i in q..n {
+                    let vi = self.d[i];
+                    let col = &self.j[i * n..(i + 1) * n];
+                    for (w, c) in self.work.iter_mut().zip(col) {
+                        *w += vi * c;
+                    }
                 }
             }
             for i in q..n {
@@ -898,6 +1044,7 @@ impl<'a> ActiveSetSolver<'a> {
             self.d[q] = sigma;
             self.d[(q + 1)..n].fill(0.0);
         }
+        self.w_ready = false;
         for i in 0..=q {
             self.r[q * n + i] = self.d[i];
         }
@@ -914,6 +1061,7 @@ impl<'a> ActiveSetSolver<'a> {
     fn drop_active(&mut self, k: usize) {
         let n = self.qp.n;
         let q = self.active.len();
+        self.w_ready = false;
         let row = self.active.remove(k);
         self.u.remove(k);
         self.sign.remove(k);
@@ -954,6 +1102,7 @@ impl<'a> ActiveSetSolver<'a> {
     fn recompute_pair(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
+        self.w_ready = false;
         // w1 = R^{-T} b_A (forward substitution), stored in `work`.
         for i in 0..q {
             let mut s = self.sign[i] * self.b[self.active[i]];
@@ -962,23 +1111,28 @@ impl<'a> ActiveSetSolver<'a> {
             }
             self.work[i] = s / self.r[i * n + i];
         }
-        for i in q..n {
-            self.work[i] = -dot(&self.j[i * n..(i + 1) * n], &self.f);
-        }
+        // One pass over `J`, column by column while the column is in the cache: `J1^T f`
+        // (for `u`) and `x += w_i J_i` for the known `w1`, then `w_i = -J_i^T f` and
+        // `x += w_i J_i` for the columns of `J2`. `x` is summed in column order, as in two
+        // separate passes.
         self.x.fill(0.0);
         for i in 0..n {
-            let wi = self.work[i];
+            let col = &self.j[i * n..(i + 1) * n];
+            let jf = dot(col, &self.f);
+            let wi = if i < q {
+                self.rdir[i] = self.work[i] + jf;
+                self.work[i]
+            } else {
+                self.work[i] = -jf;
+                -jf
+            };
             if wi != 0.0 {
-                let col = &self.j[i * n..(i + 1) * n];
                 for (xk, jk) in self.x.iter_mut().zip(col) {
                     *xk += wi * jk;
                 }
             }
         }
-        // u = R^{-1} (w1 + J1^T f), via `rdir` as scratch.
-        for i in 0..q {
-            self.rdir[i] = self.work[i] + dot(&self.j[i * n..(i + 1) * n], &self.f);
-        }
+        // u = R^{-1} (w1 + J1^T f), with `w1 + J1^T f` in `rdir`.
         for i in (0..q).rev() {
             let mut s = self.rdir[i];
             for k in (i + 1)..q {
