@@ -1223,18 +1223,20 @@ impl simd::Kernel for WarmStart<'_, '_, '_> {
     }
 }
 
-/// `a^T b` with four running sums (combined as `(s0 + s1) + (s2 + s3)` plus the tail):
-/// one sum in sequence waits for each addition to finish, four keep the SIMD units busy.
-/// A fixed order all the same, so the result does not depend on the machine.
+/// `a^T b` with eight running sums (combined pairwise, `((s0 + s1) + (s2 + s3)) + ((s4 +
+/// s5) + (s6 + s7))`, plus the tail): one sum in sequence waits for each addition to
+/// finish, eight fill one AVX-512 register (two AVX2 ones) and halve the loop trips of the
+/// short products with a row's span. A fixed order all the same, so the result does not
+/// depend on the machine.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let mut s = [0.0f64; 4];
-    let mut ca = a.chunks_exact(4);
-    let mut cb = b.chunks_exact(4);
+    let mut s = [0.0f64; 8];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
     for (x, y) in (&mut ca).zip(&mut cb) {
-        for l in 0..4 {
+        for l in 0..8 {
             s[l] += x[l] * y[l];
         }
     }
@@ -1242,7 +1244,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
         tail += x * y;
     }
-    (s[0] + s[1]) + (s[2] + s[3]) + tail
+    (((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))) + tail
 }
 
 /// `[J_a, J_b] <- [c J_a + s J_b, -s J_a + c J_b]` for columns `a`, `b` of a column-major
