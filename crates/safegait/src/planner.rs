@@ -937,20 +937,18 @@ fn look_lanes(
 ) {
     let pi = phase.index();
     let slack = block_slack(tpl, e, bounds);
-    {
-        for l in lanes {
-            if st.needs_look(pi, i, tpl.family, slack[l]) {
-                st.look(
-                    phase,
-                    i,
-                    tpl.family,
-                    ks[l],
-                    slack[l],
-                    &mut s.runs,
-                    times,
-                    &mut s.new_rows,
-                );
-            }
+    for l in lanes {
+        if st.needs_look(pi, i, tpl.family, slack[l]) {
+            st.look(
+                phase,
+                i,
+                tpl.family,
+                ks[l],
+                slack[l],
+                &mut s.runs,
+                times,
+                &mut s.new_rows,
+            );
         }
     }
 }
@@ -1389,23 +1387,11 @@ impl<'s> Planner<'s> {
         let mut dcm_sum = [0.0f64; 2];
         let mut dcm_n = 0usize;
         let tt = robot.step_time_s;
-        // A sole inside each phase's support polygon (the polygon itself in single support,
-        // one of the two feet of the hull in double support): a CoP inside it is inside the
-        // polygon, which four comparisons show without the polygon's edges.
-        let inner = |t: f64| match world_cons.phases.phase_at(t) {
-            Phase::Ss2 => &world_cons.next,
-            _ => &world_cons.current,
-        };
         for (&t, ec) in times_dense.iter().zip(&s.samples) {
             let ew = frame.to_world(ec);
             let w = world_cons.true_omega(t, &ew);
             let cop = Vector2::new(ew[0] - ew[6] / (w * w), ew[1] - ew[7] / (w * w));
-            let sole = inner(t);
-            let d = if sole.x_range().contains(cop.x, 0.0) && sole.y_range().contains(cop.y, 0.0) {
-                0.0
-            } else {
-                world_cons.support_polygon(t).distance_outside(cop)
-            };
+            let d = world_cons.support_polygon(t).distance_outside(cop);
             cop_out = cop_out.max(if d.is_nan() { f64::INFINITY } else { d });
             if t >= tt - 1e-9 {
                 let xi = [ew[0] + ew[3] / w, ew[1] + ew[4] / w];

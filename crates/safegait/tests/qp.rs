@@ -1184,6 +1184,40 @@ mod qp {
         assert!(max_diff(s.x(), &fresh.x) < 1e-12 * (1.0 + inf_norm(&fresh.x)));
     }
 
+    /// The factorisation is carried over at most `factor_reuse_limit` resets in a row, then
+    /// rebuilt from `L^{-T}` (which bounds the drift of the orthogonal updates); the result
+    /// is the cold one either way.
+    #[test]
+    fn the_carried_factorisation_is_rebuilt_after_the_limit() {
+        let mut g = Gen(7);
+        let pr = random_problem(&mut g, 12, 40, 0, 1e3);
+        let cold = solve_gi(&pr).unwrap();
+        assert!(!cold.active.is_empty(), "the problem needs active rows");
+        let qp = DenseQp::new(&pr.h).unwrap();
+        let settings = GiSettings {
+            factor_reuse_limit: 3,
+            ..GiSettings::default()
+        };
+        let mut s = ActiveSetSolver::new(&qp, &pr.f, settings);
+        add_all(&mut s, &pr);
+        s.solve().unwrap();
+        let mut reused = Vec::new();
+        for _ in 0..8 {
+            let order = s.active_rows().to_vec();
+            s.reset(&pr.f);
+            add_all(&mut s, &pr);
+            s.warm_start(&order).unwrap();
+            reused.push(s.reused_rows() > 0);
+            s.solve().unwrap();
+            assert!(max_diff(s.x(), &cold.x) < 1e-9 * (1.0 + inf_norm(&cold.x)));
+        }
+        assert_eq!(
+            reused,
+            [true, true, true, false, true, true, true, false],
+            "carried three times, then rebuilt"
+        );
+    }
+
     #[test]
     fn bad_input_is_reported() {
         let not_pd = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);

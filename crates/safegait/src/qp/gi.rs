@@ -346,10 +346,9 @@ pub struct ActiveSetSolver<'a> {
     w_ready: bool,
 
     /// The active rows (`q x n`, row-major, in activation order) of the problem before the
-    /// last `reset`, whose factorisation `J`, `R` still holds (`kept_q` rows; 0: `J` was
-    /// reset to `L^{-T}`). Taken up by `warm_start`, dropped by `solve`.
+    /// last `reset`, whose factorisation `J`, `R` still holds (empty: `J` was reset to
+    /// `L^{-T}`). Taken up by `warm_start`, dropped by `solve`.
     kept: Vec<f64>,
-    kept_q: usize,
     /// Consecutive resets that carried the factorisation over.
     carried: usize,
     /// Rows of the last `warm_start` whose factorisation was reused.
@@ -395,7 +394,6 @@ impl<'a> ActiveSetSolver<'a> {
             work: vec![0.0; n],
             w_ready: false,
             kept: Vec::new(),
-            kept_q: 0,
             carried: 0,
             reused: 0,
             iterations: 0,
@@ -418,7 +416,6 @@ impl<'a> ActiveSetSolver<'a> {
     pub fn reset(&mut self, f: &[f64]) {
         let n = self.qp.n;
         self.kept.clear();
-        self.kept_q = 0;
         self.reused = 0;
         let usable = self.input_error.is_none() && self.infeasible.is_none();
         if usable && !self.active.is_empty() && self.carried < self.settings.factor_reuse_limit {
@@ -430,10 +427,9 @@ impl<'a> ActiveSetSolver<'a> {
                     break;
                 }
                 self.kept.extend_from_slice(&self.a[row * n..(row + 1) * n]);
-                self.kept_q += 1;
             }
         }
-        if self.kept_q > 0 {
+        if !self.kept.is_empty() {
             self.carried += 1;
         } else {
             self.j.copy_from_slice(&self.qp.j0);
@@ -471,8 +467,7 @@ impl<'a> ActiveSetSolver<'a> {
 
     /// Forget a factorisation kept by `reset`: `J = L^{-T}` for the empty active set.
     fn drop_kept(&mut self) {
-        if self.kept_q > 0 {
-            self.kept_q = 0;
+        if !self.kept.is_empty() {
             self.kept.clear();
             self.carried = 0;
             self.j.copy_from_slice(&self.qp.j0);
@@ -483,8 +478,9 @@ impl<'a> ActiveSetSolver<'a> {
     /// the kept rows, bit for bit and in the same order; returns its length.
     fn adopt_kept(&mut self, rows: &[usize]) -> usize {
         let n = self.qp.n;
+        let kept_q = self.kept.len() / n.max(1);
         let mut m = 0;
-        while m < self.kept_q && m < rows.len() {
+        while m < kept_q && m < rows.len() {
             let i = rows[m];
             let same = self.pos[i] == INACTIVE
                 && !self.is_eq[i]
@@ -507,7 +503,6 @@ impl<'a> ActiveSetSolver<'a> {
             self.u.push(0.0);
             self.sign.push(1.0);
         }
-        self.kept_q = 0;
         self.kept.clear();
         self.version = self.version.wrapping_add(1);
         m
