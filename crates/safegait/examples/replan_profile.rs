@@ -52,7 +52,7 @@ fn replay(
     planner: &mut Planner<'_>,
     requests: &[PlanRequest],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let mut cols: [Vec<f64>; 8] = Default::default();
+    let mut cols: [Vec<f64>; 11] = Default::default();
     for req in requests {
         let t0 = Instant::now();
         let p = planner.plan(req)?;
@@ -66,6 +66,9 @@ fn replay(
             r.qp.dense_scans as f64,
             r.qp.iterations as f64,
             r.qp.local_scans as f64,
+            r.timing_ms.stages.assembly,
+            r.timing_ms.stages.verification,
+            r.timing_ms.stages.evaluation,
         ];
         for (c, v) in cols.iter_mut().zip(values) {
             c.push(v);
@@ -81,6 +84,10 @@ fn replay(
     println!(
         "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} local {} dense {} iterations {}",
         m[0], m[1], m[2], m[3], m[4], m[7], m[5], m[6]
+    );
+    println!(
+        "stages: assembly {:.3} qp {:.3} generation {:.3} verification {:.3} evaluation {:.3} ms",
+        m[8], m[1], m[2], m[9], m[10]
     );
     Ok(())
 }

@@ -503,8 +503,11 @@ struct Scratch {
     runs: Vec<Option<Run>>,
     /// Violated rows to add: (phase, template index, time index).
     new_rows: Vec<(Phase, usize, usize)>,
-    /// Canonical-frame samples of the last full scan.
-    samples: Vec<Eta>,
+    /// Canonical-frame samples of the last full scan, as the scan's blocks of [`LANES`]
+    /// times (one lane per time; lanes past `sample_count` in the last block are unused).
+    sample_blocks: Vec<EtaBlock>,
+    /// Number of samples in `sample_blocks`.
+    sample_count: usize,
     a: Vec<f64>,
     f: Vec<f64>,
     evaluations: usize,
@@ -512,6 +515,15 @@ struct Scratch {
     zi: Vec<[f64; 4]>,
     /// Basis values at one time.
     bv: Vec<f64>,
+}
+
+impl Scratch {
+    /// Kept sample `k` (see `sample_blocks`).
+    #[cfg(test)]
+    fn sample(&self, k: usize) -> Eta {
+        let e = &self.sample_blocks[k / LANES];
+        Eta::from_fn(|c, _| e[c][k % LANES])
+    }
 }
 
 /// How a scan should look at the rows.
@@ -725,7 +737,8 @@ fn scan_inline(args: Scan) -> Stats {
     let n = times.len();
     s.new_rows.clear();
     if mode.keep_samples {
-        s.samples.clear();
+        s.sample_blocks.clear();
+        s.sample_count = 0;
     }
     s.runs.clear();
     s.runs.resize(4 * RUN_SLOTS, None);
@@ -806,9 +819,12 @@ fn scan_inline(args: Scan) -> Stats {
         }
         s.evaluations += m;
         if mode.keep_samples {
-            for l in 0..m {
-                s.samples.push(Eta::from_fn(|c, _| e[c][l]));
-            }
+            // Kept as the block itself: a copy of the registers, instead of a transposition.
+            // Full scans visit the times in order, so lane `l` of block `b` is sample
+            // `b * LANES + l`, as `Scratch::sample` reads it.
+            debug_assert!(stride == 1 && ks[0] == s.sample_count);
+            s.sample_blocks.push(e);
+            s.sample_count += m;
         }
         // Lanes of one phase at a time (a block holds at most one phase change per
         // boundary it straddles).
@@ -951,6 +967,145 @@ fn look_lanes(
             );
         }
     }
+}
+
+/// The plan's samples in the world frame and what the report measures on them.
+struct World {
+    samples: Vec<Eta>,
+    /// Largest distance of the implied CoP outside the support polygon (m).
+    cop_out: f64,
+    /// Largest and summed |DCM - d^{i+1}| per axis over the second step, and the count.
+    dcm_max: [f64; 2],
+    dcm_sum: [f64; 2],
+    dcm_n: usize,
+}
+
+/// The evaluation at 1 kHz ([`to_world`]'s arguments, for [`simd::dispatch`]).
+struct ToWorld<'a> {
+    /// The kept samples ([`Scratch`]'s `sample_blocks`) and their number.
+    blocks: &'a [EtaBlock],
+    count: usize,
+    times: &'a [f64],
+    phases: &'a TimeTable,
+    frame: &'a Frame,
+    /// The world-frame rows (support polygons and heights).
+    cons: &'a Constraints,
+    /// `d^{i+1}`, the DCM's target over the second step.
+    next: &'a nalgebra::Vector3<f64>,
+    step_time: f64,
+}
+
+impl simd::Kernel for ToWorld<'_> {
+    type Output = World;
+    #[inline(always)]
+    fn run(self) -> World {
+        to_world(self)
+    }
+}
+
+/// The evaluation at 1 kHz: the kept canonical samples to the world frame, with the CoP
+/// (eq. 8's omega) against the support polygon and the DCM against the next foothold.
+///
+/// The samples come as the dense scan's blocks, one lane per time, so the frame change,
+/// the square roots and the divisions of a block are vector operations (with the widest
+/// instructions, through [`simd::dispatch`]); the polygon is checked per run of lanes of
+/// one phase, and the exact distance is computed only for a CoP outside some edge.
+#[inline(always)]
+fn to_world(args: ToWorld) -> World {
+    let ToWorld {
+        blocks,
+        count,
+        times,
+        phases,
+        frame,
+        cons,
+        next,
+        step_time,
+    } = args;
+    let n = count
+        .min(blocks.len() * LANES)
+        .min(times.len())
+        .min(phases.len());
+    let mut out = World {
+        samples: Vec::with_capacity(n),
+        cop_out: 0.0,
+        dcm_max: [0.0; 2],
+        dcm_sum: [0.0; 2],
+        dcm_n: 0,
+    };
+    let nan_inf = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+    for (b, blk) in blocks.iter().enumerate().take(n.div_ceil(LANES)) {
+        let k0 = b * LANES;
+        let m = LANES.min(n - k0);
+        // Canonical -> world (`Frame::to_world`) on the block's columns.
+        let mut e = *blk;
+        for l in 0..LANES {
+            e[0][l] += frame.ox;
+            e[1][l] = frame.sy * e[1][l] + frame.oy;
+            e[4][l] *= frame.sy;
+            e[7][l] *= frame.sy;
+        }
+        let mut h = [0.0f64; LANES];
+        for (l, hl) in h.iter_mut().enumerate().take(m) {
+            *hl = cons.support_height(times[k0 + l]);
+        }
+        // `1 / omega^2` (eq. 8) and `1 / omega`: one division and one root per time, one
+        // lane per time. A state that is not viable (`1 / omega^2 < 0` or NaN) gives a
+        // NaN CoP and DCM.
+        let mut inv_w = [0.0f64; LANES];
+        let mut cop = [[0.0f64; LANES]; 2];
+        for l in 0..LANES {
+            let q = (e[2][l] - h[l]) / (cons.gravity + e[8][l]);
+            let q = if q >= 0.0 { q } else { f64::NAN };
+            inv_w[l] = q.sqrt();
+            cop[0][l] = e[0][l] - e[6][l] * q;
+            cop[1][l] = e[1][l] - e[7][l] * q;
+        }
+        // Lanes of one phase at a time: the polygon's largest signed distance past an edge
+        // (`Polygon::max_violation`), and the exact distance only for a CoP outside.
+        let mut l0 = 0;
+        while l0 < m {
+            let phase = phases.phase(k0 + l0);
+            let mut l1 = l0 + 1;
+            while l1 < m && phases.phase(k0 + l1) == phase {
+                l1 += 1;
+            }
+            let poly = &cons.polygons[phase.index()];
+            let mut worst = [f64::NEG_INFINITY; LANES];
+            for (nrm, off) in poly.normals.iter().zip(&poly.offsets) {
+                for l in 0..LANES {
+                    let v = nrm.x * cop[0][l] + nrm.y * cop[1][l] - off;
+                    worst[l] = if v > worst[l] { v } else { worst[l] };
+                }
+            }
+            for l in l0..l1 {
+                let c = Vector2::new(cop[0][l], cop[1][l]);
+                let d = if c.x.is_nan() || c.y.is_nan() {
+                    f64::INFINITY
+                } else if worst[l] > 0.0 {
+                    nan_inf(poly.distance_outside(c))
+                } else {
+                    0.0
+                };
+                out.cop_out = out.cop_out.max(d);
+            }
+            l0 = l1;
+        }
+        for l in 0..m {
+            if times[k0 + l] >= step_time - 1e-9 {
+                let xi = [e[0][l] + e[3][l] * inv_w[l], e[1][l] + e[4][l] * inv_w[l]];
+                for a in 0..2 {
+                    let err = nan_inf((xi[a] - next[a]).abs());
+                    out.dcm_max[a] = out.dcm_max[a].max(err);
+                    out.dcm_sum[a] += err;
+                }
+                out.dcm_n += 1;
+            }
+        }
+        out.samples
+            .extend((0..m).map(|l| Eta::from_fn(|c, _| e[c][l])));
+    }
+    out
 }
 
 fn ms_since(t: Instant) -> f64 {
@@ -1352,7 +1507,7 @@ impl<'s> Planner<'s> {
             blocks: None,
             coarse: None,
         };
-        let dense = if dense_mode && converged && s.samples.len() == skill.dense.len() {
+        let dense = if dense_mode && converged && s.sample_count == skill.dense.len() {
             stats
         } else {
             scan(&skill.dense, &skill.dense_times, &compiled, &z, full, s)
@@ -1366,9 +1521,7 @@ impl<'s> Planner<'s> {
             blocks: None,
             coarse: None,
         };
-        let samples = std::mem::take(&mut s.samples);
         let grid = scan(&skill.grid, &skill.grid_times, &compiled, &z, grid_mode, s);
-        s.samples = samples;
         let label_of = |w: Option<(Phase, usize, usize)>, times: &TimeTable| {
             w.map(|(p, i, k)| compiled.row_at(&compiled.templates(p)[i], times, k).label)
         };
@@ -1381,30 +1534,22 @@ impl<'s> Planner<'s> {
         let t_eval = Instant::now();
         let world_cons = Constraints::new(robot, &world, spec);
         let times_dense = skill.dense.times().to_vec();
-        let mut samples = Vec::with_capacity(times_dense.len());
-        let mut cop_out: f64 = 0.0;
-        let mut dcm_max = [0.0f64; 2];
-        let mut dcm_sum = [0.0f64; 2];
-        let mut dcm_n = 0usize;
-        let tt = robot.step_time_s;
-        for (&t, ec) in times_dense.iter().zip(&s.samples) {
-            let ew = frame.to_world(ec);
-            let w = world_cons.true_omega(t, &ew);
-            let cop = Vector2::new(ew[0] - ew[6] / (w * w), ew[1] - ew[7] / (w * w));
-            let d = world_cons.support_polygon(t).distance_outside(cop);
-            cop_out = cop_out.max(if d.is_nan() { f64::INFINITY } else { d });
-            if t >= tt - 1e-9 {
-                let xi = [ew[0] + ew[3] / w, ew[1] + ew[4] / w];
-                for a in 0..2 {
-                    let e = (xi[a] - world.next[a]).abs();
-                    let e = if e.is_nan() { f64::INFINITY } else { e };
-                    dcm_max[a] = dcm_max[a].max(e);
-                    dcm_sum[a] += e;
-                }
-                dcm_n += 1;
-            }
-            samples.push(ew);
-        }
+        let World {
+            samples,
+            cop_out,
+            dcm_max,
+            dcm_sum,
+            dcm_n,
+        } = simd::dispatch(ToWorld {
+            blocks: &s.sample_blocks,
+            count: s.sample_count,
+            times: &times_dense,
+            phases: &skill.dense_times,
+            frame: &frame,
+            cons: &world_cons,
+            next: &world.next,
+            step_time: robot.step_time_s,
+        });
         let desired_w = desired_c.map(|d| DesiredPoint {
             t: d.t,
             eta: frame.to_world(&d.eta),
@@ -1642,7 +1787,7 @@ mod tests {
             let (mut max, mut worst, mut fam) = (0.0f64, None, [0.0f64; 5]);
             for (k, &t) in times.iter().enumerate() {
                 let eta = eta_from_basis(&skill.dense.values(k), &z, r);
-                assert_eq!(eta.as_slice(), s.samples[k].as_slice(), "sample at t = {t}");
+                assert_eq!(eta.as_slice(), s.sample(k).as_slice(), "sample at t = {t}");
                 for (i, row) in cons.rows(t).iter().enumerate() {
                     let v = (-row.slack(&eta)).max(0.0);
                     if v > max {
@@ -1674,7 +1819,11 @@ mod tests {
             });
             assert_eq!(base.max.to_bits(), stats.max.to_bits());
             assert_eq!(base.worst, stats.worst);
-            assert_eq!(s.samples, s2.samples);
+            assert_eq!(s.sample_count, times.len());
+            assert_eq!(s2.sample_count, times.len());
+            for k in 0..times.len() {
+                assert_eq!(s.sample(k), s2.sample(k));
+            }
         }
     }
 

@@ -279,6 +279,54 @@ mod baselines {
         }
     }
 
+    /// The planner's own evaluation at 1 kHz (the report's CoP and DCM figures) against
+    /// the judge's, for a plan whose CoP stays in the support polygon and for the paper's
+    /// formulation, whose CoP leaves it (by about 0.1 m) and whose samples come from the
+    /// verification scan rather than from the last row-generation scan.
+    #[test]
+    fn the_judge_reproduces_the_planners_cop_and_dcm_figures() {
+        let robot = Robot::walker2();
+        let demos = safegait::demos::default_walker2_set().expect("demos");
+        for formulation in [Formulation::safegait(), Formulation::paper()] {
+            let skill = Skill::learn(
+                &robot,
+                &demos,
+                &robot,
+                &LearnConfig::default(),
+                &formulation,
+            )
+            .expect("learn");
+            for task in TASKS {
+                let f = task.footholds(&robot);
+                let plan = match skill.plan(&PlanRequest::new(f)) {
+                    Ok(p) => p,
+                    Err(safegait::planner::PlanError::Unsafe { plan, .. }) => *plan,
+                    Err(e) => panic!("{task:?}: {e}"),
+                };
+                let rep = plan.report.clone();
+                let got = evaluate(&robot, &f, &safegait::baselines::PlanTrajectory::new(plan));
+                let name = &formulation.name;
+                assert!(
+                    (got.cop_outside_support_max_m - rep.cop_outside_support_max_m).abs() < 1e-12,
+                    "{name} {task:?}: {} vs {}",
+                    got.cop_outside_support_max_m,
+                    rep.cop_outside_support_max_m
+                );
+                if name == "paper" {
+                    assert!(
+                        rep.cop_outside_support_max_m > 0.05,
+                        "{task:?}: nothing to test"
+                    );
+                }
+                for a in 0..2 {
+                    let (g, w) = (got.dcm_error_second_step_m, rep.dcm_error_second_step_m);
+                    assert!((g.max[a] - w.max[a]).abs() < 1e-12, "{name} {task:?}");
+                    assert!((g.mean[a] - w.mean[a]).abs() < 1e-12, "{name} {task:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn the_judge_reproduces_the_planners_dcm_errors() {
         let robot = Robot::walker2();
