@@ -74,6 +74,14 @@ fn replay(
             c.push(v);
         }
     }
+    if std::env::var_os("TAIL").is_some() {
+        for k in 0..cols[0].len() {
+            eprintln!(
+                "{:.4} {} {} {} {}",
+                cols[0][k], cols[6][k], cols[3][k], cols[5][k], k
+            );
+        }
+    }
     let m: Vec<f64> = cols.iter().map(|c| Summary::of(c).median).collect();
     let all = Summary::of(&cols[0]);
     let dense_mean = cols[5].iter().sum::<f64>() / cols[5].len().max(1) as f64;

@@ -21,6 +21,7 @@ use nalgebra::DMatrix;
 
 use crate::error::LearnError;
 use crate::learn::kernel::GaussianKernel;
+use crate::simd;
 use crate::state::{Eta, Mat9};
 
 /// Hyper-parameters of KMP.
@@ -304,17 +305,107 @@ fn blocked_index(r: usize, k: usize, dj: usize) -> usize {
 
 impl BasisTable {
     /// Tabulate `basis` at `times`.
+    ///
+    /// Part of learning a skill (1,401 times for the dense grid); it runs with the CPU's
+    /// widest vector instructions ([`simd::dispatch`]), with the same bits on every path.
     pub fn new(basis: &KernelBasis, times: &[f64]) -> Self {
+        simd::dispatch(Tabulate { basis, times })
+    }
+}
+
+/// The arguments of [`BasisTable::new`], for [`simd::dispatch`].
+struct Tabulate<'a> {
+    basis: &'a KernelBasis,
+    times: &'a [f64],
+}
+
+impl simd::Kernel for Tabulate<'_> {
+    type Output = BasisTable;
+    #[inline(always)]
+    fn run(self) -> BasisTable {
+        let Tabulate { basis, times } = self;
         let r = basis.rank();
-        let mut v = vec![0.0; 3 * r];
-        let mut blocked = vec![0.0; times.len().div_ceil(LANES) * 3 * r * LANES];
-        let mut by_time = Vec::with_capacity(times.len() * 3 * r);
-        for (k, &t) in times.iter().enumerate() {
-            basis.eval_into(t, &mut v);
-            for (dj, &x) in v.iter().enumerate() {
-                blocked[blocked_index(r, k, dj)] = x;
+        let nb = times.len().div_ceil(LANES);
+        let mut blocked = vec![0.0; nb * 3 * r * LANES];
+        let mut acc: Vec<[f64; LANES]> = vec![[0.0; LANES]; 3 * r];
+        let mut kv: Vec<[f64; LANES]> = vec![[0.0; LANES]; 9 * basis.centers.len()];
+        for (b, out) in blocked.chunks_exact_mut(3 * r * LANES).enumerate() {
+            // The block's times, one per lane (the last block repeats the last time).
+            let t: [f64; LANES] =
+                std::array::from_fn(|l| times[(b * LANES + l).min(times.len() - 1)]);
+            // `acc[dj][l]` is entry `dj` of `eval_into(t[l])`: the same terms added in the
+            // same order (over the centres and their three rows), so the same bits; a zero
+            // kernel value adds a zero to a sum that started at +0 or is nonzero, which is
+            // why `eval_into` may skip it.
+            // Kernel values `kv[(3 i + bb) * 3 + d][l]` of centre `i`, row `bb`, derivative
+            // `d` at the lanes' times.
+            for (i, &c) in basis.centers.iter().enumerate() {
+                let blk: [[[f64; 3]; 3]; LANES] =
+                    std::array::from_fn(|l| basis.kernel.block(t[l], c));
+                for bb in 0..3 {
+                    for d in 0..3 {
+                        kv[(3 * i + bb) * 3 + d] = std::array::from_fn(|l| blk[l][d][bb]);
+                    }
+                }
             }
-            by_time.extend_from_slice(&v);
+            // One sum per entry and lane, in registers, over the centres' rows in order;
+            // four entries at a time, so that four chains of additions overlap (each
+            // entry's own sum is still the one chain of `eval_into`).
+            for d in 0..3 {
+                let mut j = 0;
+                while j < r {
+                    let w = 4.min(r - j);
+                    let mut a = [[0.0f64; LANES]; 4];
+                    let terms = basis
+                        .m_rows
+                        .chunks_exact(r)
+                        .zip(kv.iter().skip(d).step_by(3));
+                    if w == 4 {
+                        for (rows, k) in terms {
+                            let mv = &rows[j..j + 4];
+                            for (aq, &m) in a.iter_mut().zip(mv) {
+                                for l in 0..LANES {
+                                    aq[l] += k[l] * m;
+                                }
+                            }
+                        }
+                    } else {
+                        for (rows, k) in terms {
+                            for (aq, &m) in a.iter_mut().zip(&rows[j..j + w]) {
+                                for l in 0..LANES {
+                                    aq[l] += k[l] * m;
+                                }
+                            }
+                        }
+                    }
+                    acc[d * r + j..d * r + j + w].copy_from_slice(&a[..w]);
+                    j += w;
+                }
+            }
+            if let Some((t0, ds)) = &basis.zero_at {
+                for (l, &tl) in t.iter().enumerate() {
+                    if (tl - t0).abs() <= 1e-12 * t0.abs().max(1.0) {
+                        for &d in ds {
+                            for lanes in &mut acc[d * r..(d + 1) * r] {
+                                lanes[l] = 0.0;
+                            }
+                        }
+                    }
+                }
+            }
+            for (o, a) in out.chunks_exact_mut(LANES).zip(&acc) {
+                o.copy_from_slice(a);
+            }
+        }
+        let mut by_time = Vec::with_capacity(times.len() * 3 * r);
+        for k in 0..times.len() {
+            by_time.extend((0..3 * r).map(|dj| blocked[blocked_index(r, k, dj)]));
+        }
+        // Lanes past the last time hold zeros, as the table always had there.
+        for k in times.len()..nb * LANES {
+            for dj in 0..3 * r {
+                blocked[blocked_index(r, k, dj)] = 0.0;
+            }
         }
         BasisTable {
             times: times.to_vec(),
@@ -323,7 +414,9 @@ impl BasisTable {
             by_time,
         }
     }
+}
 
+impl BasisTable {
     /// The table at every `stride`-th time and the last (the times a coarse scan visits,
     /// see `planner::next_time`), copied from this one.
     pub fn every(&self, stride: usize) -> Self {
@@ -523,6 +616,9 @@ pub fn row_from_basis(g: &[f64; 9], bv: &[f64], r: usize, out: &mut [f64]) {
 
 /// Add the quadratic part `B^T W B` of one reference point to `h` (`3r x 3r`).
 pub fn accumulate_hessian(h: &mut DMatrix<f64>, bv: &[f64], r: usize, w: &Mat9) {
+    let n = h.nrows();
+    let hs = h.as_mut_slice();
+    let mut sd = vec![0.0; r];
     for ga in 0..3 {
         for gb in 0..3 {
             // W restricted to (derivative d of axis ga, derivative e of axis gb).
@@ -533,14 +629,17 @@ pub fn accumulate_hessian(h: &mut DMatrix<f64>, bv: &[f64], r: usize, w: &Mat9) 
                     if wv == 0.0 {
                         continue;
                     }
+                    for (s, &b) in sd.iter_mut().zip(bd) {
+                        *s = wv * b;
+                    }
+                    // Entry (ga r + j, gb r + k) gains (wv b_d[j]) b_e[k]: down the columns
+                    // of the column-major `h`, one term per entry as before (a zero term
+                    // leaves an entry's bits as they were, so none needs skipping).
                     let be = &bv[e * r..(e + 1) * r];
-                    for (j, &bdj) in bd.iter().enumerate() {
-                        let s = wv * bdj;
-                        if s == 0.0 {
-                            continue;
-                        }
-                        for (k, &bek) in be.iter().enumerate() {
-                            h[(ga * r + j, gb * r + k)] += s * bek;
+                    for (k, &bek) in be.iter().enumerate() {
+                        let c0 = (gb * r + k) * n + ga * r;
+                        for (hv, &s) in hs[c0..c0 + r].iter_mut().zip(&sd) {
+                            *hv += s * bek;
                         }
                     }
                 }
@@ -593,6 +692,33 @@ mod tests {
             }
         }
         assert!(worst < 1e-6, "worst relative Gram error {worst}");
+    }
+
+    /// The table is tabulated eight times at a time with the widest vector instructions;
+    /// its values are those of `eval` (one time at a time, baseline instructions) bit for
+    /// bit, in both layouts, also for a basis at rest at a time of the table.
+    #[test]
+    fn table_values_are_the_bits_of_eval() {
+        let full = KernelBasis::new(GaussianKernel::new(14.0), &grid(61, 0.0233), 1e-13).unwrap();
+        let times = grid(203, 0.007);
+        let rest = full.restricted(times[150], &[1, 2]).unwrap();
+        let table_rank_full = full.rank();
+        for basis in [full, rest] {
+            let table = BasisTable::new(&basis, &times);
+            let r = basis.rank();
+            let mut blocked = vec![0.0; 3 * r];
+            for (k, &t) in times.iter().enumerate() {
+                let want: Vec<u64> = basis.eval(t).iter().map(|v| v.to_bits()).collect();
+                let by_time: Vec<u64> = table.values(k).iter().map(|v| v.to_bits()).collect();
+                table.values_into(k, &mut blocked);
+                let from_blocks: Vec<u64> = blocked.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(by_time, want, "t = {t}");
+                assert_eq!(from_blocks, want, "t = {t}");
+                if k == 150 && basis.rank() < table_rank_full {
+                    assert!(want[r..].iter().all(|&v| v == 0), "not at rest at t = {t}");
+                }
+            }
+        }
     }
 
     #[test]
