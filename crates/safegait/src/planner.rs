@@ -1352,13 +1352,21 @@ impl<'s> Planner<'s> {
         // Whether rows were added since the last solve: a scan that adds none leaves the
         // solution as it is, so the next, finer scan needs no solve before it.
         let mut unsolved = true;
+        // Whether the last solve skipped the drift-free refinement.
+        let mut unrefined = false;
         while rounds < settings.max_rounds {
             rounds += 1;
             let t_qp = Instant::now();
-            let solved = if unsolved {
-                self.solver.solve().map(|_| ())
-            } else {
+            // The coarse scans' points only guide the search for rows: no drift-free
+            // refinement for them. Every 1 ms scan sees a refined point (see below).
+            let solved = if !unsolved {
                 Ok(())
+            } else if stride > 1 {
+                unrefined = true;
+                self.solver.solve_unrefined().map(|_| ())
+            } else {
+                unrefined = false;
+                self.solver.solve().map(|_| ())
             };
             stages.qp += ms_since(t_qp);
             if let Err(e) = solved {
@@ -1452,6 +1460,8 @@ impl<'s> Planner<'s> {
             if stride > 1 {
                 stride = 1;
                 local = settings.local_refinement;
+                // A solve with no row to add is the refinement alone.
+                unsolved = unrefined;
                 continue;
             }
             if local {

@@ -559,6 +559,45 @@ mod qp {
         }
 
         #[test]
+        fn unrefined_solves_in_a_row_generation_match_cold_solves(
+            seed in any::<u64>(),
+            n in 2usize..=30,
+            m in 4usize..=100,
+            log_cond in 0.0f64..6.0,
+        ) {
+            // As the planner's coarse scans use it: rows arrive in batches, each batch
+            // solved without the drift-free refinement, the last one with it. Every
+            // unrefined point is feasible within the tolerance, and the refined end point
+            // is the cold optimum of all rows.
+            let mut g = Gen(seed);
+            let pr = random_problem(&mut g, n, m, 0, 10f64.powf(log_cond));
+            prop_assume!(solve_gi(&pr).is_ok());
+            let cold = solve_gi(&pr).unwrap();
+            let qp = DenseQp::new(&pr.h).unwrap();
+            let mut s = ActiveSetSolver::new(&qp, &pr.f, GiSettings::default());
+            let batch = m.div_ceil(3);
+            for start in (0..m).step_by(batch) {
+                for i in start..(start + batch).min(m) {
+                    s.add_row(&pr.row(i), pr.b[i]);
+                }
+                s.solve_unrefined().unwrap();
+                let x = s.x().to_vec();
+                for i in 0..(start + batch).min(m) {
+                    let row = pr.row(i);
+                    let slack: f64 = row.iter().zip(&x).map(|(a, v)| a * v).sum::<f64>() - pr.b[i];
+                    let scale = 1.0 + pr.b[i].abs() + inf_norm(&x) * inf_norm(&row);
+                    prop_assert!(slack >= -1e-8 * scale, "row {}: {}", i, slack);
+                }
+            }
+            s.solve().unwrap();
+            let out = collect(&s, &pr);
+            let xscale = 1.0 + inf_norm(&cold.x);
+            prop_assert!(max_diff(&out.x, &cold.x) / xscale <= 1e-8,
+                "{}", max_diff(&out.x, &cold.x) / xscale);
+            assert_kkt(&pr, &out.x, &out.y, &out.y_eq, 1e-8);
+        }
+
+        #[test]
         fn a_changed_row_stops_the_carried_factorisation(
             seed in any::<u64>(),
             n in 3usize..=20,

@@ -699,11 +699,22 @@ impl<'a> ActiveSetSolver<'a> {
     /// # Errors
     /// `Infeasible` with a Farkas certificate; `MaxIterations`; a deferred input error.
     pub fn solve(&mut self) -> Result<GiStatus, QpError> {
-        simd::dispatch(Solve(self))
+        simd::dispatch(Solve(self, true))
+    }
+
+    /// [`solve`](Self::solve) without the final drift-free recomputation of the point and
+    /// multipliers: for an intermediate solve whose point only guides the next search for
+    /// violated rows (the planner's coarse scans), where drift at the rounding level of the
+    /// updates does not matter. The next `solve` continues from it and refines as usual.
+    ///
+    /// # Errors
+    /// As [`solve`](Self::solve).
+    pub fn solve_unrefined(&mut self) -> Result<GiStatus, QpError> {
+        simd::dispatch(Solve(self, false))
     }
 
     #[inline(always)]
-    fn solve_inline(&mut self) -> Result<GiStatus, QpError> {
+    fn solve_inline(&mut self, refine: bool) -> Result<GiStatus, QpError> {
         self.check_usable()?;
         self.drop_kept();
         let n = self.qp.n;
@@ -715,7 +726,7 @@ impl<'a> ActiveSetSolver<'a> {
         loop {
             let (p, viol) = self.most_violated();
             let Some(p) = p else {
-                if !refined {
+                if refine && !refined {
                     self.recompute_pair();
                     self.clamp_multipliers();
                     refined = true;
@@ -1197,13 +1208,13 @@ impl<'a> ActiveSetSolver<'a> {
 }
 
 /// [`ActiveSetSolver::solve`] through [`simd::dispatch`].
-struct Solve<'s, 'a>(&'s mut ActiveSetSolver<'a>);
+struct Solve<'s, 'a>(&'s mut ActiveSetSolver<'a>, bool);
 
 impl simd::Kernel for Solve<'_, '_> {
     type Output = Result<GiStatus, QpError>;
     #[inline(always)]
     fn run(self) -> Self::Output {
-        self.0.solve_inline()
+        self.0.solve_inline(self.1)
     }
 }
 
@@ -1455,18 +1466,18 @@ mod tests {
             let warm = [0, 3, 5, 7];
             if wide {
                 simd::dispatch(WarmStart(&mut s, &warm)).unwrap();
-                simd::dispatch(Solve(&mut s)).unwrap();
+                simd::dispatch(Solve(&mut s, true)).unwrap();
             } else {
                 simd::baseline(WarmStart(&mut s, &warm)).unwrap();
-                simd::baseline(Solve(&mut s)).unwrap();
+                simd::baseline(Solve(&mut s, true)).unwrap();
             }
             for (a, b) in &rows[30..] {
                 s.add_row(a, *b);
             }
             let status = if wide {
-                simd::dispatch(Solve(&mut s))
+                simd::dispatch(Solve(&mut s, true))
             } else {
-                simd::baseline(Solve(&mut s))
+                simd::baseline(Solve(&mut s, true))
             }
             .unwrap();
             let bits: Vec<u64> = s.x().iter().map(|v| v.to_bits()).collect();
