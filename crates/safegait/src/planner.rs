@@ -200,6 +200,17 @@ impl Frame {
         c
     }
 
+    /// [`Frame::to_world`] on a block of `eta` at [`LANES`] times (one lane per time).
+    #[inline(always)]
+    fn block_to_world(&self, e: &mut EtaBlock) {
+        for l in 0..LANES {
+            e[0][l] += self.ox;
+            e[1][l] = self.sy * e[1][l] + self.oy;
+            e[4][l] *= self.sy;
+            e[7][l] *= self.sy;
+        }
+    }
+
     /// Canonical -> world.
     pub fn to_world(&self, c: &Eta) -> Eta {
         let mut e = *c;
@@ -1037,14 +1048,8 @@ fn to_world(args: ToWorld) -> World {
     for (b, blk) in blocks.iter().enumerate().take(n.div_ceil(LANES)) {
         let k0 = b * LANES;
         let m = LANES.min(n - k0);
-        // Canonical -> world (`Frame::to_world`) on the block's columns.
         let mut e = *blk;
-        for l in 0..LANES {
-            e[0][l] += frame.ox;
-            e[1][l] = frame.sy * e[1][l] + frame.oy;
-            e[4][l] *= frame.sy;
-            e[7][l] *= frame.sy;
-        }
+        frame.block_to_world(&mut e);
         let mut h = [0.0f64; LANES];
         for (l, hl) in h.iter_mut().enumerate().take(m) {
             *hl = cons.support_height(times[k0 + l]);
@@ -1352,8 +1357,6 @@ impl<'s> Planner<'s> {
         // Whether rows were added since the last solve: a scan that adds none leaves the
         // solution as it is, so the next, finer scan needs no solve before it.
         let mut unsolved = true;
-        // Whether the last solve skipped the drift-free refinement.
-        let mut unrefined = false;
         while rounds < settings.max_rounds {
             rounds += 1;
             let t_qp = Instant::now();
@@ -1362,10 +1365,8 @@ impl<'s> Planner<'s> {
             let solved = if !unsolved {
                 Ok(())
             } else if stride > 1 {
-                unrefined = true;
                 self.solver.solve_unrefined().map(|_| ())
             } else {
-                unrefined = false;
                 self.solver.solve().map(|_| ())
             };
             stages.qp += ms_since(t_qp);
@@ -1460,8 +1461,9 @@ impl<'s> Planner<'s> {
             if stride > 1 {
                 stride = 1;
                 local = settings.local_refinement;
-                // A solve with no row to add is the refinement alone.
-                unsolved = unrefined;
+                // The coarse stage's last solve was unrefined: a solve with no row to add is
+                // the refinement alone.
+                unsolved = true;
                 continue;
             }
             if local {

@@ -566,13 +566,14 @@ mod qp {
             log_cond in 0.0f64..6.0,
         ) {
             // As the planner's coarse scans use it: rows arrive in batches, each batch
-            // solved without the drift-free refinement, the last one with it. Every
+            // solved without the drift-free refinement, then one refined solve. Every
             // unrefined point is feasible within the tolerance, and the refined end point
             // is the cold optimum of all rows.
             let mut g = Gen(seed);
             let pr = random_problem(&mut g, n, m, 0, 10f64.powf(log_cond));
-            prop_assume!(solve_gi(&pr).is_ok());
-            let cold = solve_gi(&pr).unwrap();
+            let cold = solve_gi(&pr);
+            prop_assume!(cold.is_ok());
+            let cold = cold.unwrap();
             let qp = DenseQp::new(&pr.h).unwrap();
             let mut s = ActiveSetSolver::new(&qp, &pr.f, GiSettings::default());
             let batch = m.div_ceil(3);

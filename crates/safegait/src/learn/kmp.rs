@@ -238,12 +238,19 @@ impl KernelBasis {
                 }
             }
         }
-        if let Some((t0, ds)) = &self.zero_at
-            && (t - t0).abs() <= 1e-12 * t0.abs().max(1.0)
-        {
-            for &d in ds {
-                out[d * r..(d + 1) * r].iter_mut().for_each(|v| *v = 0.0);
-            }
+        for &d in self.zero_derivatives_at(t) {
+            out[d * r..(d + 1) * r].iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+
+    /// The derivatives that are exactly zero at `t` for a [`KernelBasis::restricted`]
+    /// basis (its conditions hold in exact arithmetic; the values are set to zero so they
+    /// hold in floating point too); empty at other times and for other bases.
+    #[inline]
+    fn zero_derivatives_at(&self, t: f64) -> &[usize] {
+        match &self.zero_at {
+            Some((t0, ds)) if (t - t0).abs() <= 1e-12 * t0.abs().max(1.0) => ds,
+            _ => &[],
         }
     }
 
@@ -333,10 +340,6 @@ impl simd::Kernel for Tabulate<'_> {
             // The block's times, one per lane (the last block repeats the last time).
             let t: [f64; LANES] =
                 std::array::from_fn(|l| times[(b * LANES + l).min(times.len() - 1)]);
-            // `acc[dj][l]` is entry `dj` of `eval_into(t[l])`: the same terms added in the
-            // same order (over the centres and their three rows), so the same bits; a zero
-            // kernel value adds a zero to a sum that started at +0 or is nonzero, which is
-            // why `eval_into` may skip it.
             // Kernel values `kv[(3 i + bb) * 3 + d][l]` of centre `i`, row `bb`, derivative
             // `d` at the lanes' times.
             for (i, &c) in basis.centers.iter().enumerate() {
@@ -348,9 +351,11 @@ impl simd::Kernel for Tabulate<'_> {
                     }
                 }
             }
-            // One sum per entry and lane, in registers, over the centres' rows in order;
-            // four entries at a time, so that four chains of additions overlap (each
-            // entry's own sum is still the one chain of `eval_into`).
+            // `acc[dj][l]` is entry `dj` of `eval_into(t[l])`: one sum per entry and lane,
+            // in registers, over the centres' rows in order, so the same terms in the same
+            // order and the same bits (a zero kernel value adds a zero to a sum that started
+            // at +0 or is nonzero, which is why `eval_into` may skip it). Four entries at a
+            // time, so that four chains of additions overlap.
             for d in 0..3 {
                 let mut j = 0;
                 while j < r {
@@ -382,14 +387,10 @@ impl simd::Kernel for Tabulate<'_> {
                     j += w;
                 }
             }
-            if let Some((t0, ds)) = &basis.zero_at {
-                for (l, &tl) in t.iter().enumerate() {
-                    if (tl - t0).abs() <= 1e-12 * t0.abs().max(1.0) {
-                        for &d in ds {
-                            for lanes in &mut acc[d * r..(d + 1) * r] {
-                                lanes[l] = 0.0;
-                            }
-                        }
+            for (l, &tl) in t.iter().enumerate() {
+                for &d in basis.zero_derivatives_at(tl) {
+                    for lanes in &mut acc[d * r..(d + 1) * r] {
+                        lanes[l] = 0.0;
                     }
                 }
             }
@@ -705,13 +706,15 @@ mod tests {
         let table_rank_full = full.rank();
         for basis in [full, rest] {
             let table = BasisTable::new(&basis, &times);
-            let r = basis.rank();
-            let mut blocked = vec![0.0; 3 * r];
+            // A copy of every time keeps no values by time, so it reads the blocked layout.
+            let blocks_only = table.every(1);
+            assert!(blocks_only.values_at(0).is_none());
             for (k, &t) in times.iter().enumerate() {
+                let r = basis.rank();
                 let want: Vec<u64> = basis.eval(t).iter().map(|v| v.to_bits()).collect();
                 let by_time: Vec<u64> = table.values(k).iter().map(|v| v.to_bits()).collect();
-                table.values_into(k, &mut blocked);
-                let from_blocks: Vec<u64> = blocked.iter().map(|v| v.to_bits()).collect();
+                let from_blocks: Vec<u64> =
+                    blocks_only.values(k).iter().map(|v| v.to_bits()).collect();
                 assert_eq!(by_time, want, "t = {t}");
                 assert_eq!(from_blocks, want, "t = {t}");
                 if k == 150 && basis.rank() < table_rank_full {
