@@ -21,10 +21,14 @@
 //!   step direction itself is a Farkas certificate.
 //!
 //! Every full step strictly raises the objective, so (in exact arithmetic) no active set
-//! repeats and the method terminates. Numerical state: with `H = L L^T`, the matrix
-//! `J = L^{-T} Q` and upper-triangular `R` satisfy `J^T N_A = [R; 0]`; adding or dropping a
-//! row updates `J` and `R` by one Householder reflection (adding) or Givens rotations
-//! (dropping) in `O(n^2)`, so `H` is factorised only once.
+//! repeats and the method terminates. Numerical state: with `H = L L^T`, GI's matrix
+//! `J = L^{-T} Q` and upper-triangular `R` satisfy `J^T N_A = [R; 0]`, i.e. `Q = [Q1 Q2]`
+//! with `L^{-1} N_A = Q1 R`. Only `Q1` (`n x q`, orthonormal) and `R` are stored: every
+//! product GI needs with `J2 = L^{-T} Q2` goes through the projector `Q2 Q2^T = I - Q1 Q1^T`
+//! (see [`ActiveSetSolver::compute_d`]), so `H` is factorised once, `L^{-T}` is never
+//! modified, and adding a row costs `O(n^2 / 2 + 4 q n)` instead of the `O(3 n^2)` of
+//! updating a full `J`. Adding a row appends a column to `Q1` and `R`; dropping one restores
+//! `R`'s triangular form by Givens rotations, applied to the columns of `Q1` as well.
 //!
 //! # Why incremental use works
 //!
@@ -97,8 +101,11 @@ pub struct DenseQp {
     h: DMatrix<f64>,
     /// `L^{-T}` for the lower Cholesky factor `L` of `H` (upper triangular), column-major.
     j0: Vec<f64>,
-    /// Frobenius norm of `J0`; invariant under the orthogonal updates of `J`, it bounds the
-    /// rounding error of `J^T a` and so sets the floor of the dependence test.
+    /// `L^{-1}` (lower triangular), column-major: the same numbers as `j0`, laid out so that
+    /// `L^{-1} a` is a few column updates over the span of a sparse `a`.
+    l_inv: Vec<f64>,
+    /// Frobenius norm of `J0` (that of every `J = J0 Q`); it bounds the rounding error of
+    /// `J^T a` and so sets the floor of the dependence test.
     j_norm: f64,
 }
 
@@ -187,10 +194,17 @@ impl DenseQp {
             }
         }
         let j_norm = j0.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut l_inv = vec![0.0; n * n];
+        for c in 0..n {
+            for i in 0..=c {
+                l_inv[i * n + c] = j0[c * n + i];
+            }
+        }
         Ok(Self {
             n,
             h: hs,
             j0,
+            l_inv,
             j_norm,
         })
     }
@@ -214,18 +228,45 @@ impl DenseQp {
         let n = self.n;
         assert_eq!(f.len(), n, "f must have length n");
         assert_eq!(out.len(), n, "out must have length n");
-        // x = -H^{-1} f = -J0 (J0^T f) with the upper-triangular J0 = L^{-T}: one pass of
-        // contiguous dot products down J0's columns, one of column updates. Triangular
-        // solves with L would walk its rows with stride n, one dependent subtraction after
-        // the other (measured 3 % of a warm replan).
-        let j0 = &self.j0;
+        // x = -H^{-1} f = -J0 (J0^T f) with the upper-triangular J0 = L^{-T}.
+        let mut ft = vec![0.0; n];
+        self.l_inv_mul(f, (0, n), &mut ft);
+        self.l_inv_t_mul(&ft, out);
+        for v in out.iter_mut() {
+            *v = -*v;
+        }
+    }
+
+    /// `out = L^{-1} a` for an `a` that is zero outside `span = [lo, hi)`: one column update
+    /// `out[k..] += a_k L^{-1}[k.., k]` per entry of the span (no reductions, and nothing
+    /// for the entries outside it; triangular solves with `L` would instead wait on one
+    /// subtraction after the other). Entries before `lo` are zero.
+    #[inline(always)]
+    fn l_inv_mul(&self, a: &[f64], span: (usize, usize), out: &mut [f64]) {
+        let n = self.n;
+        let (lo, hi) = span;
         out.fill(0.0);
-        for c in 0..n {
-            let col = &j0[c * n..c * n + c + 1];
-            let w = -dot(col, &f[..=c]);
-            if w != 0.0 {
+        for k in lo..hi.min(n) {
+            let ak = a[k];
+            if ak != 0.0 {
+                let col = &self.l_inv[k * n + k..(k + 1) * n];
+                for (o, v) in out[k..].iter_mut().zip(col) {
+                    *o += ak * v;
+                }
+            }
+        }
+    }
+
+    /// `out = L^{-T} w = J0 w`: column updates down the upper-triangular `J0`.
+    #[inline(always)]
+    fn l_inv_t_mul(&self, w: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        out.fill(0.0);
+        for (c, &wc) in w.iter().enumerate().take(n) {
+            if wc != 0.0 {
+                let col = &self.j0[c * n..c * n + c + 1];
                 for (o, v) in out.iter_mut().zip(col) {
-                    *o += w * v;
+                    *o += wc * v;
                 }
             }
         }
@@ -320,8 +361,11 @@ pub struct ActiveSetSolver<'a> {
 
     // S-pair.
     x: Vec<f64>,
-    /// `J = L^{-T} Q`, column-major `n x n`.
-    j: Vec<f64>,
+    /// `Q1`: orthonormal columns with `L^{-1} N_A = Q1 R` (column-major, `n` entries per
+    /// column, the leading `q` columns used; capacity `n x n`).
+    q1: Vec<f64>,
+    /// `L^{-1} f` for the current `f` (the unconstrained minimiser is `-L^{-T}` of it).
+    ft: Vec<f64>,
     /// Upper-triangular `R` (leading `q x q` block used), column-major `n x n`.
     r: Vec<f64>,
     active: Vec<usize>,
@@ -338,16 +382,22 @@ pub struct ActiveSetSolver<'a> {
 
     // Work buffers.
     np: Vec<f64>,
+    /// `L^{-1} np`.
+    at: Vec<f64>,
+    /// `d1 = Q1^T L^{-1} np` (GI's `J1^T np`) in the leading `q` entries.
     d: Vec<f64>,
+    /// `rho = (I - Q1 Q1^T) L^{-1} np`, the part of the row outside the active rows' span
+    /// (GI's `Q2 d2`), and its squared norm `|d2|^2` and `|L^{-1} np|` (`|d|`).
+    rho: Vec<f64>,
+    d2sq: f64,
+    dn: f64,
     z: Vec<f64>,
     rdir: Vec<f64>,
     work: Vec<f64>,
-    /// `work` holds `J2 v` for the current `d` and `J` (see [`Self::compute_z`]).
-    w_ready: bool,
 
     /// The active rows (`q x n`, row-major, in activation order) of the problem before the
-    /// last `reset`, whose factorisation `J`, `R` still holds (empty: `J` was reset to
-    /// `L^{-T}`). Taken up by `warm_start`, dropped by `solve`.
+    /// last `reset`, whose factorisation `Q1`, `R` still holds (empty: no active row).
+    /// Taken up by `warm_start`, dropped by `solve`.
     kept: Vec<f64>,
     /// Consecutive resets that carried the factorisation over.
     carried: usize,
@@ -380,7 +430,8 @@ impl<'a> ActiveSetSolver<'a> {
             max_norm: 0.0,
             pos: Vec::new(),
             x: vec![0.0; n],
-            j: qp.j0.clone(),
+            q1: vec![0.0; n * n],
+            ft: vec![0.0; n],
             r: vec![0.0; n * n],
             active: Vec::with_capacity(n),
             u: Vec::with_capacity(n),
@@ -388,11 +439,14 @@ impl<'a> ActiveSetSolver<'a> {
             span: Vec::new(),
             np_span: (0, n),
             np: vec![0.0; n],
+            at: vec![0.0; n],
             d: vec![0.0; n],
+            rho: vec![0.0; n],
+            d2sq: 0.0,
+            dn: 0.0,
             z: vec![0.0; n],
             rdir: vec![0.0; n],
             work: vec![0.0; n],
-            w_ready: false,
             kept: Vec::new(),
             carried: 0,
             reused: 0,
@@ -409,7 +463,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// Start over with linear term `f`: drop all rows and the active set, keep capacity.
     ///
     /// The factorisation of the dropped active set is kept (up to
-    /// [`GiSettings::factor_reuse_limit`] times in a row): `J` and `R` depend only on `H`
+    /// [`GiSettings::factor_reuse_limit`] times in a row): `Q1` and `R` depend only on `H`
     /// and the active rows, not on `f` or the bounds, so when the next problem's
     /// [`warm_start`](Self::warm_start) lists the same rows first they are reused instead of
     /// being added again one reflection at a time.
@@ -432,7 +486,6 @@ impl<'a> ActiveSetSolver<'a> {
         if !self.kept.is_empty() {
             self.carried += 1;
         } else {
-            self.j.copy_from_slice(&self.qp.j0);
             self.carried = 0;
         }
         self.a.clear();
@@ -462,15 +515,18 @@ impl<'a> ActiveSetSolver<'a> {
         } else {
             self.f.extend_from_slice(f);
         }
-        self.qp.unconstrained_minimizer(&self.f, &mut self.x);
+        self.qp.l_inv_mul(&self.f, (0, n), &mut self.ft);
+        self.qp.l_inv_t_mul(&self.ft, &mut self.x);
+        for v in self.x.iter_mut() {
+            *v = -*v;
+        }
     }
 
-    /// Forget a factorisation kept by `reset`: `J = L^{-T}` for the empty active set.
+    /// Forget a factorisation kept by `reset` (the empty active set needs none).
     fn drop_kept(&mut self) {
         if !self.kept.is_empty() {
             self.kept.clear();
             self.carried = 0;
-            self.j.copy_from_slice(&self.qp.j0);
         }
     }
 
@@ -497,7 +553,7 @@ impl<'a> ActiveSetSolver<'a> {
             self.drop_kept();
             return 0;
         }
-        // The leading `m` columns of `R` (and all of `J`) factorise the first `m` kept rows.
+        // The leading `m` columns of `Q1` and `R` factorise the first `m` kept rows.
         for &i in &rows[..m] {
             self.active.push(i);
             self.u.push(0.0);
@@ -836,7 +892,7 @@ impl<'a> ActiveSetSolver<'a> {
                     self.drop_active(k);
                     continue;
                 }
-                let ztn: f64 = self.d[q..].iter().map(|v| v * v).sum();
+                let ztn = self.d2sq;
                 let t2 = (-sp).max(0.0) / ztn;
                 let t = t1.min(t2);
                 for i in 0..n {
@@ -847,7 +903,8 @@ impl<'a> ActiveSetSolver<'a> {
                 }
                 up += t;
                 if t2 <= t1 {
-                    // Full step: p now holds with equality; d is still J^T n_p.
+                    // Full step: p now holds with equality; `d` and `rho` are still those of
+                    // n_p.
                     self.add_active(p, sgn, up);
                     break;
                 }
@@ -907,101 +964,58 @@ impl<'a> ActiveSetSolver<'a> {
         (best, max_viol)
     }
 
-    /// `d = J^T np`.
+    /// GI's `d = J^T np` for the entering row, without `J`: `at = L^{-1} np` (one
+    /// triangular product over the row's span), then `d1 = Q1^T at` and `rho = at - Q1 d1`
+    /// by classical Gram–Schmidt, repeated once when the first pass cancelled more than
+    /// half of `|at|^2` ("twice is enough": `rho` is then orthogonal to `Q1` to working
+    /// precision, so `|rho|`, GI's `|d2|`, is accurate even for a row that is dependent to
+    /// 1e-8, which one pass would not resolve; without that cancellation one pass already
+    /// is, and the second would change `rho` at the rounding level only).
     #[inline(always)]
     fn compute_d(&mut self) {
         let n = self.qp.n;
-        let (lo, hi) = self.np_span;
-        self.w_ready = false;
-        for i in 0..n {
-            self.d[i] = dot(&self.j[i * n + lo..i * n + hi], &self.np[lo..hi]);
+        let q = self.active.len();
+        self.qp.l_inv_mul(&self.np, self.np_span, &mut self.at);
+        self.rho.copy_from_slice(&self.at);
+        self.d[..q].fill(0.0);
+        let at_sq = dot(&self.at, &self.at);
+        for pass in 0..2 {
+            if pass == 1 && dot(&self.rho, &self.rho) > 0.5 * at_sq {
+                break;
+            }
+            for c in 0..q {
+                self.work[c] = dot(&self.q1[c * n..(c + 1) * n], &self.rho);
+            }
+            for c in 0..q {
+                let t = self.work[c];
+                self.d[c] += t;
+                if t != 0.0 {
+                    let col = &self.q1[c * n..(c + 1) * n];
+                    for (rk, qk) in self.rho.iter_mut().zip(col) {
+                        *rk -= t * qk;
+                    }
+                }
+            }
         }
+        self.d2sq = dot(&self.rho, &self.rho);
+        self.dn = at_sq.sqrt();
     }
 
-    /// Whether `np` (with `d = J^T np` computed) is linearly dependent on the active rows:
+    /// Whether `np` (with [`Self::compute_d`] done) is linearly dependent on the active rows:
     /// `|d2|` (the part outside their span, in the `H^{-1}` metric) is at most a small
     /// fraction of `|d|`, or at the rounding level of computing `d` at all.
     #[inline(always)]
     fn is_dependent(&self) -> bool {
-        let q = self.active.len();
-        let d2: f64 = self.d[q..].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let dn: f64 = self.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let d2 = self.d2sq.sqrt();
         let npn = dot(&self.np, &self.np).sqrt();
         let floor = ROUNDING_FACTOR * self.qp.j_norm * npn;
-        d2 <= DEPENDENCE_REL_TOL * dn + floor
+        d2 <= DEPENDENCE_REL_TOL * self.dn + floor
     }
 
-    /// Primal direction `z = J2 d2`, and in the same pass over `J2` the product `w = J2 v`
-    /// with the Householder vector `v` that would add the entering row ([`Self::add_active`]
-    /// on a full step).
-    ///
-    /// `J` (`n^2` values, 52 KB at `n = 81`) does not fit in the L1 cache, so a pass over it
-    /// costs its memory traffic more than its arithmetic; computing `w` here, where `J2` is
-    /// read anyway, leaves the full step one pass (the rank-one update) instead of two. The
-    /// sums run in the order `add_active` would use, so the bits are the same.
+    /// Primal direction `z = J2 d2 = L^{-T} Q2 Q2^T L^{-1} np = L^{-T} rho`.
     #[inline(always)]
     fn compute_z(&mut self) {
-        let n = self.qp.n;
-        let q = self.active.len();
-        self.z.fill(0.0);
-        self.work.fill(0.0);
-        let Some((v1, _, _)) = self.householder() else {
-            for i in q..n {
-                let di = self.d[i];
-                if di != 0.0 {
-                    let col = &self.j[i * n..(i + 1) * n];
-                    for (zk, jk) in self.z.iter_mut().zip(col) {
-                        *zk += di * jk;
-                    }
-                }
-            }
-            self.w_ready = false;
-            return;
-        };
-        for i in q..n {
-            let di = self.d[i];
-            let vi = if i == q { v1 } else { di };
-            let col = &self.j[i * n..(i + 1) * n];
-            if di != 0.0 {
-                for ((zk, wk), jk) in self.z.iter_mut().zip(self.work.iter_mut()).zip(col) {
-                    *zk += di * jk;
-                    *wk += vi * jk;
-                }
-            } else {
-                for (wk, jk) in self.work.iter_mut().zip(col) {
-                    *wk += vi * jk;
-                }
-            }
-        }
-        self.w_ready = true;
-    }
-
-    /// The reflection `P = I - beta v v^T` with `P d2 = |d2| e_1` for the current `d`, as
-    /// `(v_1, beta, |d2|)` (`v` is `d2` with its first entry replaced by `v_1`), or `None`
-    /// when `d2` is already along `e_1`. `v_1` is formed without cancellation
-    /// (`d_1 - |d2| = -|d2'|^2 / (d_1 + |d2|)` for `d_1 > 0`), and the diagonal of `R`
-    /// comes out positive.
-    #[inline(always)]
-    fn householder(&self) -> Option<(f64, f64, f64)> {
-        let n = self.qp.n;
-        let q = self.active.len();
-        if q >= n {
-            return None;
-        }
-        let tail: f64 = self.d[(q + 1)..n].iter().map(|v| v * v).sum();
-        if tail > 0.0 {
-            let d1 = self.d[q];
-            let sigma = (d1 * d1 + tail).sqrt();
-            let v1 = if d1 > 0.0 {
-                -tail / (d1 + sigma)
-            } else {
-                d1 - sigma
-            };
-            let vtv = v1 * v1 + tail;
-            Some((v1, 2.0 / vtv, sigma))
-        } else {
-            None
-        }
+        self.qp.l_inv_t_mul(&self.rho, &mut self.z);
     }
 
     /// Dual direction `r = R^{-1} d1`.
@@ -1019,41 +1033,23 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Append row `p` (oriented by `sgn`, multiplier `up`) to the active set, using
-    /// `d = J^T n_p`: reflect `d[q..]` onto `d[q]` and apply the reflection to `J`.
+    /// [`Self::compute_d`]'s `d1` and `rho`: `Q1` gains the column `rho / |rho|` and `R` the
+    /// column `[d1; |rho|]` (GI's Householder reflection of `d2` onto `|d2| e_1`, which
+    /// moves exactly that direction from `Q2` into `Q1`; the diagonal of `R` is positive).
     #[inline(always)]
     fn add_active(&mut self, p: usize, sgn: f64, up: f64) {
         let n = self.qp.n;
         let q = self.active.len();
-        // One Householder reflection ([`Self::householder`]) applied as `J2 <- J2 P`: `w =
-        // J2 v` (already computed by `compute_z` on the solver's full steps), then `J2 -=
-        // beta w v^T`; half the work of the `n - q - 1` Givens rotations it replaces, all of
-        // it column updates.
-        if let Some((v1, beta, sigma)) = self.householder() {
-            self.d[q] = v1;
-            if !self.w_ready {
-                self.work.fill(0.0);
-                for i in q..n {
-                    let vi = self.d[i];
-                    let col = &self.j[i * n..(i + 1) * n];
-                    for (w, c) in self.work.iter_mut().zip(col) {
-                        *w += vi * c;
-                    }
-                }
-            }
-            for i in q..n {
-                let f = beta * self.d[i];
-                let col = &mut self.j[i * n..(i + 1) * n];
-                for (c, w) in col.iter_mut().zip(&self.work) {
-                    *c -= f * w;
-                }
-            }
-            self.d[q] = sigma;
-            self.d[(q + 1)..n].fill(0.0);
+        let sigma = self.d2sq.sqrt();
+        debug_assert!(sigma > 0.0, "add_active needs an independent row");
+        let inv = if sigma > 0.0 { 1.0 / sigma } else { 0.0 };
+        for (c, rk) in self.q1[q * n..(q + 1) * n].iter_mut().zip(&self.rho) {
+            *c = rk * inv;
         }
-        self.w_ready = false;
-        for i in 0..=q {
+        for i in 0..q {
             self.r[q * n + i] = self.d[i];
         }
+        self.r[q * n + q] = sigma;
         self.active.push(p);
         self.u.push(up);
         self.sign.push(sgn);
@@ -1062,12 +1058,11 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     /// Remove active position `k`: shift the later columns of `R` left and restore its
-    /// triangular form by rotations of rows of `R` (and the matching columns of `J`).
+    /// triangular form by rotations of rows of `R` (and the matching columns of `Q1`).
     #[inline(always)]
     fn drop_active(&mut self, k: usize) {
         let n = self.qp.n;
         let q = self.active.len();
-        self.w_ready = false;
         let row = self.active.remove(k);
         self.u.remove(k);
         self.sign.remove(k);
@@ -1095,20 +1090,20 @@ impl<'a> ActiveSetSolver<'a> {
                 self.r[l * n + c] = cs * x + sn * y;
                 self.r[l * n + c + 1] = -sn * x + cs * y;
             }
-            rotate_columns(&mut self.j, n, c, c + 1, cs, sn);
+            rotate_columns(&mut self.q1, n, c, c + 1, cs, sn);
         }
     }
 
-    /// Recompute `x` and `u` for the current active set directly from `J` and `R`.
+    /// Recompute `x` and `u` for the current active set directly from `Q1` and `R`.
     ///
-    /// With `x = J w` the objective becomes `1/2 |w|^2 + (J^T f)^T w` and the active rows
-    /// `R^T w1 = b_A`, so `w1 = R^{-T} b_A`, `w2 = -J2^T f`, and the multipliers solve
-    /// `R u = w1 + J1^T f`. This removes the drift of many incremental steps.
+    /// With `x = L^{-T} w` the objective becomes `1/2 |w|^2 + ft^T w` (`ft = L^{-1} f`) and
+    /// the active rows `R^T Q1^T w = b_A`, so `Q1^T w = w1 = R^{-T} b_A` and the part of `w`
+    /// outside `Q1` is that of `-ft`: `w = Q1 (w1 + Q1^T ft) - ft`. The multipliers solve
+    /// `R u = w1 + Q1^T ft`. This removes the drift of many incremental steps.
     #[inline(always)]
     fn recompute_pair(&mut self) {
         let n = self.qp.n;
         let q = self.active.len();
-        self.w_ready = false;
         // w1 = R^{-T} b_A (forward substitution), stored in `work`.
         for i in 0..q {
             let mut s = self.sign[i] * self.b[self.active[i]];
@@ -1117,28 +1112,23 @@ impl<'a> ActiveSetSolver<'a> {
             }
             self.work[i] = s / self.r[i * n + i];
         }
-        // One pass over `J`, column by column while the column is in the cache: `J1^T f`
-        // (for `u`) and `x += w_i J_i` for the known `w1`, then `w_i = -J_i^T f` and
-        // `x += w_i J_i` for the columns of `J2`. `x` is summed in column order, as in two
-        // separate passes.
-        self.x.fill(0.0);
-        for i in 0..n {
-            let col = &self.j[i * n..(i + 1) * n];
-            let jf = dot(col, &self.f);
-            let wi = if i < q {
-                self.rdir[i] = self.work[i] + jf;
-                self.work[i]
-            } else {
-                self.work[i] = -jf;
-                -jf
-            };
-            if wi != 0.0 {
-                for (xk, jk) in self.x.iter_mut().zip(col) {
-                    *xk += wi * jk;
+        // rdir = w1 + Q1^T ft; w (in `rho`) = Q1 rdir - ft.
+        for i in 0..q {
+            self.rdir[i] = self.work[i] + dot(&self.q1[i * n..(i + 1) * n], &self.ft);
+        }
+        for (w, f) in self.rho.iter_mut().zip(&self.ft) {
+            *w = -f;
+        }
+        for i in 0..q {
+            let c = self.rdir[i];
+            if c != 0.0 {
+                for (w, qk) in self.rho.iter_mut().zip(&self.q1[i * n..(i + 1) * n]) {
+                    *w += c * qk;
                 }
             }
         }
-        // u = R^{-1} (w1 + J1^T f), with `w1 + J1^T f` in `rdir`.
+        self.qp.l_inv_t_mul(&self.rho, &mut self.x);
+        // u = R^{-1} (w1 + Q1^T ft).
         for i in (0..q).rev() {
             let mut s = self.rdir[i];
             for k in (i + 1)..q {
@@ -1288,33 +1278,57 @@ mod tests {
         }
     }
 
-    /// `J^T H J = I` and `J^T N_A = [R; 0]` with `N_A` the oriented active rows: the two
-    /// invariants every Givens update must preserve.
+    /// With `J1 = L^{-T} Q1` (GI's leading columns of `J`, formed here from scratch):
+    /// `J1^T H J1 = I` and `J1^T N_A = R` with `N_A` the oriented active rows, and `N_A` has
+    /// no part outside `Q1` (`(I - Q1 Q1^T) L^{-1} N_A = 0`): the invariants every update
+    /// must preserve.
     fn check_invariants(s: &ActiveSetSolver<'_>, tol: f64) {
         let n = s.qp.n;
         let q = s.active.len();
         let h = &s.qp.h;
-        for c1 in 0..n {
-            for c2 in 0..n {
+        let j0 = |i: usize, c: usize| if i <= c { s.qp.j0[c * n + i] } else { 0.0 };
+        let j1: Vec<Vec<f64>> = (0..q)
+            .map(|c| {
+                (0..n)
+                    .map(|i| (0..n).map(|k| j0(i, k) * s.q1[c * n + k]).sum())
+                    .collect()
+            })
+            .collect();
+        for c1 in 0..q {
+            for c2 in 0..q {
                 let mut v = 0.0;
                 for i in 0..n {
                     for k in 0..n {
-                        v += s.j[c1 * n + i] * h[(i, k)] * s.j[c2 * n + k];
+                        v += j1[c1][i] * h[(i, k)] * j1[c2][k];
                     }
                 }
                 let want = if c1 == c2 { 1.0 } else { 0.0 };
-                assert!((v - want).abs() < tol, "J^T H J [{c1},{c2}] = {v}");
+                assert!((v - want).abs() < tol, "J1^T H J1 [{c1},{c2}] = {v}");
             }
         }
         for (col, &row) in s.active.iter().enumerate() {
             let (a, _) = s.row(row);
             let scale = a.iter().map(|v| v * v).sum::<f64>().sqrt() * s.qp.j_norm;
-            for i in 0..n {
-                let v: f64 = (0..n).map(|k| s.j[i * n + k] * s.sign[col] * a[k]).sum();
+            for i in 0..q {
+                let v: f64 = (0..n).map(|k| j1[i][k] * s.sign[col] * a[k]).sum();
                 let want = if i <= col { s.r[col * n + i] } else { 0.0 };
                 assert!(
                     (v - want).abs() < tol * scale,
-                    "(J^T N)[{i},{col}] = {v}, R gives {want} (q = {q})"
+                    "(J1^T N)[{i},{col}] = {v}, R gives {want} (q = {q})"
+                );
+            }
+            // L^{-1} a minus its projection on Q1.
+            let la: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|k| j0(k, i) * s.sign[col] * a[k]).sum())
+                .collect();
+            for k in 0..n {
+                let proj: f64 = (0..q)
+                    .map(|c| s.q1[c * n + k] * (0..n).map(|m| s.q1[c * n + m] * la[m]).sum::<f64>())
+                    .sum();
+                assert!(
+                    (la[k] - proj).abs() < tol * scale,
+                    "row {row} has a part {} outside Q1",
+                    la[k] - proj
                 );
             }
         }
