@@ -1283,6 +1283,11 @@ impl<'s> Planner<'s> {
                    i: usize,
                    k: usize| {
             let tpl = &compiled.templates(phase)[i];
+            // A row added already (a warm row next to another, or neighbours that overlap)
+            // would only be a redundant copy for GI to recognise.
+            if let Some(existing) = keys.iter().position(|&e| e == (tpl.row.key, k)) {
+                return existing;
+            }
             let mut row = compiled.row_at(tpl, times, k);
             row.c += margin[family_index(row.label.family)];
             // `a` holds the row, then (for a table without its values by time) the basis
@@ -1498,13 +1503,14 @@ impl<'s> Planner<'s> {
             evaluations: 0,
             iterations: self.solver.iterations(),
         };
-        let binding_at_start: Vec<String> = self
+        // Named only if the request's state turns out not to be capturable (below).
+        let binding_at_start: Vec<Label> = self
             .solver
             .active_rows()
             .iter()
             .filter_map(|&i| labels.get(i))
             .filter(|l| l.t <= 0.05)
-            .map(|l| l.to_string())
+            .copied()
             .collect();
 
         // Verification: every true row on the dense grid (in dense mode the last, converged
@@ -1661,7 +1667,8 @@ impl<'s> Planner<'s> {
                 + (e0[2] - state[2]).powi(2))
             .sqrt();
             if d > settings.initial_state_tol_m || (projected.is_some() && plan.report.verified) {
-                let mut binding = binding_at_start;
+                let mut binding: Vec<String> =
+                    binding_at_start.iter().map(|l| l.to_string()).collect();
                 if let Some((shift, rows)) = projected {
                     let moved = rows.into_iter().map(|r| {
                         format!("{r} (the state's velocity changed to move its DCM by up to {shift:.4} m)")

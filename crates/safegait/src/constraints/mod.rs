@@ -201,27 +201,39 @@ impl Label {
 }
 
 impl fmt::Display for Label {
+    /// `family/phase/axis/bound (variant) at t=0.123 s`. Written piece by piece, without
+    /// temporary strings: the planner names every active row of every plan.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let b = match self.bound {
-            Bound::Lower => "lower",
-            Bound::Upper => "upper",
-        };
-        let v = match self.variant {
-            Variant::OmegaLo => " (omega_lo)".to_string(),
-            Variant::OmegaHi => " (omega_hi)".to_string(),
-            Variant::Foot(foot) => format!(" ({} foot)", foot.name()),
-            Variant::Single => String::new(),
-        };
-        write!(
-            f,
-            "{}/{}/{}/{}{} at t={:.3} s",
-            self.family.name(),
-            self.phase.name(),
-            self.axis.name(),
-            b,
-            v,
-            self.t
-        )
+        f.write_str(self.family.name())?;
+        f.write_str("/")?;
+        f.write_str(self.phase.name())?;
+        f.write_str("/")?;
+        match self.axis {
+            Axis::X => f.write_str("x")?,
+            Axis::Y => f.write_str("y")?,
+            Axis::Z => f.write_str("z")?,
+            Axis::Edge(k) => write!(f, "edge{k}")?,
+        }
+        f.write_str(match self.bound {
+            Bound::Lower => "/lower",
+            Bound::Upper => "/upper",
+        })?;
+        match self.variant {
+            Variant::OmegaLo => f.write_str(" (omega_lo)")?,
+            Variant::OmegaHi => f.write_str(" (omega_hi)")?,
+            Variant::Foot(foot) => write!(f, " ({} foot)", foot.name())?,
+            Variant::Single => {}
+        }
+        // Rows sit on millisecond grids: a whole number of milliseconds is written with
+        // integer formatting, which prints the same digits as `{:.3}` for it and is several
+        // times faster; any other time goes through `{:.3}`.
+        let ms = (self.t * 1e3).round();
+        if self.t >= 0.0 && ms < 1e12 && (self.t * 1e3 - ms).abs() < 1e-6 {
+            let ms = ms as u64;
+            write!(f, " at t={}.{:03} s", ms / 1000, ms % 1000)
+        } else {
+            write!(f, " at t={:.3} s", self.t)
+        }
     }
 }
 
@@ -568,4 +580,39 @@ pub(crate) fn push_two_sided(
         neg,
         -range.max,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The label's time reads as `{:.3}` would print it, on the planner's grids and off them.
+    #[test]
+    fn label_times_print_as_three_decimals() {
+        let label = |t: f64| Label {
+            family: Family::Cop,
+            phase: Phase::Ds2,
+            axis: Axis::Edge(3),
+            bound: Bound::Upper,
+            variant: Variant::Foot(FootId::Next),
+            t,
+        };
+        let mut times: Vec<f64> = (0..5000).map(|k| k as f64 * 0.001).collect();
+        for dt in [0.025, 0.0125, 0.00625, 0.005] {
+            times.extend((0..400).map(|k| k as f64 * dt));
+        }
+        // Off the grids, including values next to a rounding boundary.
+        let mut u = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..2000 {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            times.push((u >> 11) as f64 / (1u64 << 53) as f64 * 3.0);
+        }
+        times.extend([0.0005, 0.0015, 1.2345, 2.0004999999, 1e-12, 7.0]);
+        for t in times {
+            let want = format!("cop/ds2/edge3/upper (next foot) at t={t:.3} s");
+            assert_eq!(label(t).to_string(), want, "t = {t:e}");
+        }
+    }
 }
