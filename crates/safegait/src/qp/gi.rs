@@ -52,7 +52,7 @@
 //!   multiplier-only step. Multipliers are then not unique and the solver reports one valid
 //!   choice. At an ill-conditioned degenerate vertex such an implied row may therefore be
 //!   violated by slightly more than `feasibility_tol` (check [`GiStatus::max_violation`]).
-//! * After the iteration the point and multipliers are recomputed from `J`, `R` and the
+//! * After the iteration the point and multipliers are recomputed from `Q1`, `R` and the
 //!   active set, which removes the drift of many small updates; inequality multipliers
 //!   that come out at `-1e-16` are reported as 0.
 //! * Infeasibility is declared only for a dependent violated row whose drift-free violation
@@ -300,9 +300,9 @@ pub struct GiSettings {
     pub max_iterations: usize,
     /// How many consecutive [`ActiveSetSolver::reset`]s may carry the factorisation of the
     /// active rows over to the next problem (see [`ActiveSetSolver::warm_start`]); 0 never
-    /// does. Orthogonal updates are backward stable, so the drift of `J^T H J = I` grows
-    /// slowly with the number of updates; the limit bounds it anyway by starting afresh from
-    /// `L^{-T}` every so often.
+    /// does. Orthogonal updates are backward stable, so the drift of `Q1^T Q1 = I` grows
+    /// slowly with the number of updates (Givens rotations of `Q1`'s columns on drops); the
+    /// limit bounds it anyway by starting afresh every so often.
     pub factor_reuse_limit: usize,
 }
 
@@ -466,7 +466,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// [`GiSettings::factor_reuse_limit`] times in a row): `Q1` and `R` depend only on `H`
     /// and the active rows, not on `f` or the bounds, so when the next problem's
     /// [`warm_start`](Self::warm_start) lists the same rows first they are reused instead of
-    /// being added again one reflection at a time.
+    /// being added again one at a time.
     pub fn reset(&mut self, f: &[f64]) {
         let n = self.qp.n;
         self.kept.clear();
@@ -776,7 +776,7 @@ impl<'a> ActiveSetSolver<'a> {
         let n = self.qp.n;
         let mut iters = 0usize;
         let mut dependent_steps = 0usize;
-        // The point is recomputed from (J, R, A) once the iteration ends, removing the drift
+        // The point is recomputed from (Q1, R, A) once the iteration ends, removing the drift
         // of the many small updates; if that reveals a violation, iteration resumes.
         let mut refined = false;
         loop {
