@@ -379,6 +379,8 @@ pub struct ActiveSetSolver<'a> {
     span: Vec<(usize, usize)>,
     /// The span of the row in `np`.
     np_span: (usize, usize),
+    /// `|np|` (the row's norm).
+    np_norm: f64,
 
     // Work buffers.
     np: Vec<f64>,
@@ -438,6 +440,7 @@ impl<'a> ActiveSetSolver<'a> {
             sign: Vec::with_capacity(n),
             span: Vec::new(),
             np_span: (0, n),
+            np_norm: 0.0,
             np: vec![0.0; n],
             at: vec![0.0; n],
             d: vec![0.0; n],
@@ -726,6 +729,7 @@ impl<'a> ActiveSetSolver<'a> {
                 self.np[k] = self.a[i * n + k];
             }
             self.np_span = self.span[i];
+            self.np_norm = self.norms[i];
             self.compute_d();
             if self.is_dependent() {
                 continue;
@@ -780,8 +784,7 @@ impl<'a> ActiveSetSolver<'a> {
         // of the many small updates; if that reveals a violation, iteration resumes.
         let mut refined = false;
         loop {
-            let (p, viol) = self.most_violated();
-            let Some(p) = p else {
+            let Some(p) = self.most_violated() else {
                 if refine && !refined {
                     self.recompute_pair();
                     self.clamp_multipliers();
@@ -791,7 +794,7 @@ impl<'a> ActiveSetSolver<'a> {
                 return Ok(GiStatus {
                     iterations: iters,
                     num_active: self.active.len(),
-                    max_violation: viol,
+                    max_violation: self.max_violation(),
                     dependent_steps,
                 });
             };
@@ -821,6 +824,7 @@ impl<'a> ActiveSetSolver<'a> {
                 *npk = sgn * ak;
             }
             self.np_span = self.span[p];
+            self.np_norm = self.norms[p];
             let mut bp = sgn * self.b[p];
             let mut up = 0.0;
             loop {
@@ -918,25 +922,38 @@ impl<'a> ActiveSetSolver<'a> {
         }
     }
 
-    /// The most violated inactive row (violation measured in distance, `viol / |a_i|`)
-    /// and the largest raw violation over all rows.
+    /// Largest raw violation (`max(0, b_i - a_i^T x)`, `|a_i^T x - b_i|` for equalities)
+    /// over all rows, active ones included.
     #[inline(always)]
-    fn most_violated(&self) -> (Option<usize>, f64) {
+    fn max_violation(&self) -> f64 {
+        let n = self.qp.n;
+        let mut max_viol: f64 = 0.0;
+        for i in 0..self.b.len() {
+            let (lo, hi) = self.span[i];
+            let s = dot(&self.a[i * n + lo..i * n + hi], &self.x[lo..hi]) - self.b[i];
+            max_viol = max_viol.max(if self.is_eq[i] { s.abs() } else { -s });
+        }
+        max_viol
+    }
+
+    /// The most violated inactive row (violation measured in distance, `viol / |a_i|`).
+    /// Active rows and rows known to be implied by them are skipped before their product
+    /// is formed (a fifth of the rows of a replan's QP).
+    #[inline(always)]
+    fn most_violated(&self) -> Option<usize> {
         let n = self.qp.n;
         let xnorm = dot(&self.x, &self.x).sqrt();
         let tol = self.settings.feasibility_tol;
         let mut best = None;
         let mut best_score = 0.0;
-        let mut max_viol: f64 = 0.0;
         for i in 0..self.b.len() {
+            if self.pos[i] != INACTIVE || self.redundant_at[i] == self.version {
+                continue;
+            }
             let (lo, hi) = self.span[i];
             let row = &self.a[i * n + lo..i * n + hi];
             let s = dot(row, &self.x[lo..hi]) - self.b[i];
             let viol = if self.is_eq[i] { s.abs() } else { -s };
-            max_viol = max_viol.max(viol);
-            if self.pos[i] != INACTIVE || self.redundant_at[i] == self.version {
-                continue;
-            }
             if self.norms[i] <= ZERO_ROW_REL * self.max_norm {
                 // A constant condition: judged by its bound alone, not by `a_i^T x`, which
                 // is rounding noise times `x`.
@@ -961,7 +978,7 @@ impl<'a> ActiveSetSolver<'a> {
                 }
             }
         }
-        (best, max_viol)
+        best
     }
 
     /// GI's `d = J^T np` for the entering row, without `J`: `at = L^{-1} np` (one
@@ -1007,7 +1024,7 @@ impl<'a> ActiveSetSolver<'a> {
     #[inline(always)]
     fn is_dependent(&self) -> bool {
         let d2 = self.d2sq.sqrt();
-        let npn = dot(&self.np, &self.np).sqrt();
+        let npn = self.np_norm;
         let floor = ROUNDING_FACTOR * self.qp.j_norm * npn;
         d2 <= DEPENDENCE_REL_TOL * self.dn + floor
     }
@@ -1364,6 +1381,7 @@ mod tests {
                 s.np[k] = s.a[i * n + k];
             }
             s.np_span = s.span[i];
+            s.np_norm = s.norms[i];
             s.compute_d();
             s.add_active(i, 1.0, 0.0);
             check_invariants(&s, 1e-10);
