@@ -167,11 +167,17 @@ pub enum Axis {
 impl Axis {
     /// Name (`x`, `y`, `z`, `edge3`).
     pub fn name(self) -> String {
+        self.to_string()
+    }
+}
+
+impl fmt::Display for Axis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Axis::X => "x".into(),
-            Axis::Y => "y".into(),
-            Axis::Z => "z".into(),
-            Axis::Edge(k) => format!("edge{k}"),
+            Axis::X => f.write_str("x"),
+            Axis::Y => f.write_str("y"),
+            Axis::Z => f.write_str("z"),
+            Axis::Edge(k) => write!(f, "edge{k}"),
         }
     }
 }
@@ -201,39 +207,27 @@ impl Label {
 }
 
 impl fmt::Display for Label {
-    /// `family/phase/axis/bound (variant) at t=0.123 s`. Written piece by piece, without
-    /// temporary strings: the planner names every active row of every plan.
+    /// `family/phase/axis/bound (variant) at t=0.123 s`, without temporary strings (the
+    /// planner names every active row of every plan).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.family.name())?;
-        f.write_str("/")?;
-        f.write_str(self.phase.name())?;
-        f.write_str("/")?;
-        match self.axis {
-            Axis::X => f.write_str("x")?,
-            Axis::Y => f.write_str("y")?,
-            Axis::Z => f.write_str("z")?,
-            Axis::Edge(k) => write!(f, "edge{k}")?,
-        }
-        f.write_str(match self.bound {
-            Bound::Lower => "/lower",
-            Bound::Upper => "/upper",
-        })?;
+        let bound = match self.bound {
+            Bound::Lower => "lower",
+            Bound::Upper => "upper",
+        };
+        write!(
+            f,
+            "{}/{}/{}/{bound}",
+            self.family.name(),
+            self.phase.name(),
+            self.axis
+        )?;
         match self.variant {
             Variant::OmegaLo => f.write_str(" (omega_lo)")?,
             Variant::OmegaHi => f.write_str(" (omega_hi)")?,
             Variant::Foot(foot) => write!(f, " ({} foot)", foot.name())?,
             Variant::Single => {}
         }
-        // Rows sit on millisecond grids: a whole number of milliseconds is written with
-        // integer formatting, which prints the same digits as `{:.3}` for it and is several
-        // times faster; any other time goes through `{:.3}`.
-        let ms = (self.t * 1e3).round();
-        if self.t >= 0.0 && ms < 1e12 && (self.t * 1e3 - ms).abs() < 1e-6 {
-            let ms = ms as u64;
-            write!(f, " at t={}.{:03} s", ms / 1000, ms % 1000)
-        } else {
-            write!(f, " at t={:.3} s", self.t)
-        }
+        write!(f, " at t={:.3} s", self.t)
     }
 }
 
@@ -586,33 +580,66 @@ pub(crate) fn push_two_sided(
 mod tests {
     use super::*;
 
-    /// The label's time reads as `{:.3}` would print it, on the planner's grids and off them.
+    /// Labels read as the messages and docs spell them (`docs/bad-input.md`).
     #[test]
-    fn label_times_print_as_three_decimals() {
-        let label = |t: f64| Label {
-            family: Family::Cop,
-            phase: Phase::Ds2,
-            axis: Axis::Edge(3),
-            bound: Bound::Upper,
-            variant: Variant::Foot(FootId::Next),
+    fn labels_read_as_documented() {
+        let label = |family, phase, axis, bound, variant, t| Label {
+            family,
+            phase,
+            axis,
+            bound,
+            variant,
             t,
         };
-        let mut times: Vec<f64> = (0..5000).map(|k| k as f64 * 0.001).collect();
-        for dt in [0.025, 0.0125, 0.00625, 0.005] {
-            times.extend((0..400).map(|k| k as f64 * dt));
+        let cases = [
+            (
+                label(
+                    Family::Omega,
+                    Phase::Ss1,
+                    Axis::Z,
+                    Bound::Lower,
+                    Variant::Foot(FootId::Current),
+                    0.14,
+                ),
+                "omega/ss1/z/lower (current foot) at t=0.140 s",
+            ),
+            (
+                label(
+                    Family::Dcm,
+                    Phase::Ds1,
+                    Axis::Y,
+                    Bound::Lower,
+                    Variant::OmegaLo,
+                    0.0,
+                ),
+                "dcm/ds1/y/lower (omega_lo) at t=0.000 s",
+            ),
+            (
+                label(
+                    Family::Cop,
+                    Phase::Ds2,
+                    Axis::Edge(3),
+                    Bound::Upper,
+                    Variant::OmegaHi,
+                    0.6655,
+                ),
+                "cop/ds2/edge3/upper (omega_hi) at t=0.665 s",
+            ),
+            (
+                label(
+                    Family::Friction,
+                    Phase::Ss2,
+                    Axis::Y,
+                    Bound::Lower,
+                    Variant::Single,
+                    1.36,
+                ),
+                "friction/ss2/y/lower at t=1.360 s",
+            ),
+        ];
+        for (l, want) in cases {
+            assert_eq!(l.to_string(), want);
         }
-        // Off the grids, including values next to a rounding boundary.
-        let mut u = 0x2545_F491_4F6C_DD1Du64;
-        for _ in 0..2000 {
-            u ^= u << 13;
-            u ^= u >> 7;
-            u ^= u << 17;
-            times.push((u >> 11) as f64 / (1u64 << 53) as f64 * 3.0);
-        }
-        times.extend([0.0005, 0.0015, 1.2345, 2.0004999999, 1e-12, 7.0]);
-        for t in times {
-            let want = format!("cop/ds2/edge3/upper (next foot) at t={t:.3} s");
-            assert_eq!(label(t).to_string(), want, "t = {t:e}");
-        }
+        assert_eq!(Axis::Edge(12).name(), "edge12");
     }
 }

@@ -228,10 +228,15 @@ impl DenseQp {
         let n = self.n;
         assert_eq!(f.len(), n, "f must have length n");
         assert_eq!(out.len(), n, "out must have length n");
-        // x = -H^{-1} f = -J0 (J0^T f) with the upper-triangular J0 = L^{-T}.
         let mut ft = vec![0.0; n];
-        self.l_inv_mul(f, (0, n), &mut ft);
-        self.l_inv_t_mul(&ft, out);
+        self.minimizer_into(f, &mut ft, out);
+    }
+
+    /// `ft = L^{-1} f` and `out = -H^{-1} f = -L^{-T} ft`.
+    #[inline(always)]
+    fn minimizer_into(&self, f: &[f64], ft: &mut [f64], out: &mut [f64]) {
+        self.l_inv_mul(f, (0, self.n), ft);
+        self.l_inv_t_mul(ft, out);
         for v in out.iter_mut() {
             *v = -*v;
         }
@@ -518,11 +523,7 @@ impl<'a> ActiveSetSolver<'a> {
         } else {
             self.f.extend_from_slice(f);
         }
-        self.qp.l_inv_mul(&self.f, (0, n), &mut self.ft);
-        self.qp.l_inv_t_mul(&self.ft, &mut self.x);
-        for v in self.x.iter_mut() {
-            *v = -*v;
-        }
+        self.qp.minimizer_into(&self.f, &mut self.ft, &mut self.x);
     }
 
     /// Forget a factorisation kept by `reset` (the empty active set needs none).
