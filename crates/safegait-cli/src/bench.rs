@@ -1,8 +1,8 @@
 //! `safegait bench`: latency of learning and replanning, per stage, and how it scales.
 
 use clap::Args;
-use safegait::bench::{self, ReplanBench, Summary, growth_exponent};
-use safegait::skill::LearnConfig;
+use safegait::apps::bench::{self, ReplanBench, Summary, growth_exponent};
+use safegait::learn::skill::LearnConfig;
 use safegait::{Robot, Task};
 use serde_json::json;
 
@@ -40,7 +40,7 @@ fn machine() -> String {
         .unwrap_or(1);
     format!(
         "{cpu}, {cores} cores, single-threaded run, vectors: {}",
-        safegait::simd::path()
+        safegait::util::simd::path()
     )
 }
 

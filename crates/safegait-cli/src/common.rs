@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use safegait::demos::DemoSet;
-use safegait::planner::PlanError;
-use safegait::skill::{Formulation, LearnConfig, Skill};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::plan::PlanError;
 use safegait::{Error, Robot};
 
 use crate::{EXIT_INPUT, EXIT_UNSAFE};
@@ -99,7 +99,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
 /// Write `out` into `dir` all at once (nothing appears unless every file is written) and,
 /// unless stdout carries JSON, say what was written.
 pub fn write_outputs(
-    out: &safegait::io::results::OutputSet,
+    out: &safegait::apps::output::OutputSet,
     dir: &Path,
     json: bool,
 ) -> anyhow::Result<()> {

@@ -6,10 +6,11 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use safegait::Task;
+use safegait::apps::compare::{CompareConfig, compare};
+use safegait::apps::output::OutputSet;
+use safegait::baselines::compare_walks;
 use safegait::baselines::mpc::RowStrategy;
 use safegait::baselines::walking::{WALK_METHODS, WALK_SCENARIOS};
-use safegait::baselines::{CompareConfig, compare, compare_walks};
-use safegait::io::results::OutputSet;
 use safegait::walk::{Mode, Overrides, Scenario};
 
 #[derive(Args, Debug)]

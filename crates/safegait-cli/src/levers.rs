@@ -3,7 +3,7 @@
 
 use clap::Args;
 use safegait::Task;
-use safegait::study::{self, Levers};
+use safegait::apps::study::{self, Levers};
 
 use crate::common::SkillArgs;
 

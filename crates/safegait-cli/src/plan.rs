@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use safegait::io::results::{OutputSet, footholds_csv, plan_csv, reference_csv};
-use safegait::planner::{Plan, PlanError, PlanRequest};
+use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, reference_csv};
+use safegait::plan::{Plan, PlanError, PlanRequest};
 use safegait::{Footholds, Task};
 use serde_json::json;
 
@@ -67,7 +67,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
     };
     // Refuse an impossible request before spending time on learning (phase one: reach,
     // rise and crossing feet; the typed error names the step, phase, time and family).
-    if let Err(inf) = safegait::diagnose::check_reach(&robot, &footholds) {
+    if let Err(inf) = safegait::constraints::diagnose::check_reach(&robot, &footholds) {
         let e = anyhow::Error::new(safegait::Error::Plan(PlanError::Infeasible(inf)));
         return Err(match &args.footholds {
             Some(p) => e.context(p.display().to_string()),
@@ -109,7 +109,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
             serde_json::to_string_pretty(&report_json)? + "\n",
         );
         if !args.no_plots {
-            for (name, svg) in safegait::report::plan_plots(&skill, &plan)? {
+            for (name, svg) in safegait::apps::report::plan_plots(&skill, &plan)? {
                 out.add(name, svg);
             }
         }

@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use safegait::apps::output::OutputSet;
+use safegait::apps::report::walk_plots::walk_plots;
+use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv};
 use safegait::baselines::{BaselineWalking, Method};
-use safegait::io::results::OutputSet;
-use safegait::walk::output::{footsteps_csv, plans_csv, trajectory_csv};
-use safegait::walk::plots::walk_plots;
 use safegait::walk::{Mode, Overrides, Scenario, WalkResult, walk, walk_with};
 
 use crate::EXIT_UNSAFE;

@@ -5,11 +5,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use safegait::bench::replan_requests;
+use safegait::apps::bench::replan_requests;
+use safegait::apps::straightforward::{self, Solver};
 use safegait::demos::default_walker2_set;
-use safegait::planner::PlannerSettings;
-use safegait::skill::{Formulation, LearnConfig, Skill};
-use safegait::straightforward::{self, Solver};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::plan::PlannerSettings;
 use safegait::{Robot, Task};
 
 fn learn(robot: &Robot) -> Skill {

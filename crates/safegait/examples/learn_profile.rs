@@ -3,10 +3,10 @@
 //! `learn_profile N`. Instruction counts of learning alone (the demonstrations' loading
 //! excluded): `valgrind --tool=callgrind --toggle-collect='*learn_all*'
 //! target/release/examples/learn_profile 3`.
-use safegait::bench::Summary;
+use safegait::apps::bench::Summary;
 use safegait::demos::DemoSet;
-use safegait::robot::Robot;
-use safegait::skill::{Formulation, LearnConfig, Skill};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::model::robot::Robot;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = std::env::args()

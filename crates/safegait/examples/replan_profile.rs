@@ -3,11 +3,11 @@
 //! `replan_profile N [coarse_stride warm_neighbours neighbours_dense neighbours_coarse]`.
 //! Instruction counts of the replans alone (learning and the request set excluded):
 //! `valgrind --tool=callgrind --toggle-collect='*replay*' target/release/examples/replan_profile 100`.
-use safegait::bench::{self, Summary};
-use safegait::footsteps::Task;
-use safegait::planner::{PlanRequest, Planner, PlannerSettings};
-use safegait::robot::Robot;
-use safegait::skill::{Formulation, LearnConfig, Skill};
+use safegait::apps::bench::{self, Summary};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::model::footholds::Task;
+use safegait::model::robot::Robot;
+use safegait::plan::{PlanRequest, Planner, PlannerSettings};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -11,7 +11,7 @@
 //! the region is the intersection over both extremes (eq. 13-15): `s_lo` takes the larger
 //! and `s_hi` the smaller of the two values (eq. 17).
 
-use crate::robot::Interval;
+use crate::model::robot::Interval;
 
 /// `sum_{i=1..n} e^{-omega (tau + (i-1) step_time)}`.
 pub fn decay_sum(omega: f64, n_steps: usize, tau: f64, step_time: f64) -> f64 {

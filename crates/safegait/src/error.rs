@@ -1,11 +1,11 @@
-//! Typed errors of the library.
+//! The crate's error: every layer's own error, wrapped from above.
 //!
-//! Every error that a user's input can cause names where it came from: the file, the line
-//! (where the format has lines), the field, and what was expected. The CLI prints these
-//! messages verbatim and exits with code 2.
+//! Each layer owns its errors (`model::InputError`, `learn::LearnError`, `qp::QpError`,
+//! `plan::PlanError`, ...); a low layer never names a high one. [`Error`] is what the
+//! crate's top-level functions return, and what the front ends (CLI, Python, C) report.
 
-use std::fmt;
-use std::path::{Path, PathBuf};
+pub use crate::learn::LearnError;
+pub use crate::model::InputError;
 
 /// Anything that can go wrong in the library.
 #[derive(Debug, thiserror::Error)]
@@ -15,109 +15,26 @@ pub enum Error {
     Input(#[from] InputError),
     /// Learning a skill from demonstrations failed (too few, degenerate, NaN, ...).
     #[error("learning: {0}")]
-    Learn(#[from] LearnError),
+    Learn(LearnError),
     /// The QP solver failed or the problem is infeasible.
     #[error("QP: {0}")]
     Qp(#[from] crate::qp::QpError),
     /// The planner could not produce a plan that satisfies every safety constraint.
     #[error("{0}")]
-    Plan(#[from] crate::planner::PlanError),
+    Plan(#[from] crate::plan::PlanError),
 }
 
 /// Convenience alias used throughout the crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// A problem with an input file or value, located as precisely as the format allows.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InputError {
-    /// The file the value came from, if it came from a file.
-    pub file: Option<PathBuf>,
-    /// 1-based line in that file, if known.
-    pub line: Option<usize>,
-    /// The field (TOML key path like `foot.x_min_m`, CSV column name, or API field).
-    pub field: Option<String>,
-    /// What is wrong and what was expected.
-    pub message: String,
-}
-
-impl InputError {
-    /// An error with only a message.
-    pub fn new(message: impl Into<String>) -> Self {
-        Self {
-            file: None,
-            line: None,
-            field: None,
-            message: message.into(),
+/// A learning error keeps its own kind: an input or QP error the learning layer passes on
+/// is the crate's input or QP error (same message), anything else is a learning error.
+impl From<LearnError> for Error {
+    fn from(e: LearnError) -> Self {
+        match e {
+            LearnError::Input(e) => Error::Input(e),
+            LearnError::Qp(e) => Error::Qp(e),
+            other => Error::Learn(other),
         }
     }
-
-    /// An error about a named field.
-    pub fn field(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self::new(message).with_field(field)
-    }
-
-    /// Attach the file this error came from (keeps an existing file).
-    pub fn in_file(mut self, file: impl AsRef<Path>) -> Self {
-        if self.file.is_none() {
-            self.file = Some(file.as_ref().to_path_buf());
-        }
-        self
-    }
-
-    /// Attach a 1-based line number (keeps an existing one).
-    pub fn at_line(mut self, line: usize) -> Self {
-        if self.line.is_none() {
-            self.line = Some(line);
-        }
-        self
-    }
-
-    /// Attach a field name (keeps an existing one).
-    pub fn with_field(mut self, field: impl Into<String>) -> Self {
-        if self.field.is_none() {
-            self.field = Some(field.into());
-        }
-        self
-    }
-}
-
-impl fmt::Display for InputError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match (&self.file, self.line) {
-            (Some(file), Some(line)) => write!(f, "{}:{}: ", file.display(), line)?,
-            (Some(file), None) => write!(f, "{}: ", file.display())?,
-            (None, Some(line)) => write!(f, "line {line}: ")?,
-            (None, None) => {}
-        }
-        if let Some(field) = &self.field {
-            write!(f, "field `{field}`: ")?;
-        }
-        write!(f, "{}", self.message)
-    }
-}
-
-impl std::error::Error for InputError {}
-
-/// Errors while learning a skill.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum LearnError {
-    /// Fewer demonstrations than the method needs.
-    #[error("need at least {needed} demonstrations, got {got}")]
-    TooFewDemonstrations { needed: usize, got: usize },
-    /// Not enough samples for the requested number of mixture components.
-    #[error("GMM with {components} components needs at least {needed} samples, got {got}")]
-    TooFewSamples {
-        components: usize,
-        needed: usize,
-        got: usize,
-    },
-    /// A non-finite value appeared where it must not.
-    #[error("non-finite value in {what}")]
-    NonFinite { what: String },
-    /// A matrix that must be positive definite is not (after regularisation).
-    #[error("{what} is not positive definite")]
-    NotPositiveDefinite { what: String },
-    /// The skill cannot be used (degenerate data, bad hyper-parameters).
-    #[error("unusable skill: {0}")]
-    Unusable(String),
 }

@@ -5,30 +5,23 @@
 //! (linearised 3-D capturability constraints on a linearly constrained kernelized movement
 //! primitive learned from a few demonstrations).
 
-pub mod adapt;
 pub mod baselines;
-pub mod bench;
 pub mod capture;
 pub mod constraints;
 pub mod demos;
-pub mod diagnose;
 pub mod error;
-pub mod footsteps;
-pub mod io;
 pub mod learn;
-pub mod planner;
+pub mod model;
+pub mod plan;
 pub mod qp;
-pub mod report;
-pub mod rng;
-pub mod robot;
 pub mod sim;
-pub mod simd;
-pub mod skill;
-pub mod state;
-pub mod straightforward;
-pub mod study;
+#[doc(hidden)]
+pub mod util;
 pub mod walk;
 
-pub use error::{Error, InputError, LearnError, Result};
-pub use footsteps::{Footholds, Task};
-pub use robot::{Interval, Robot, Side};
+#[cfg(feature = "apps")]
+pub mod apps;
+
+pub use error::{Error, Result};
+pub use learn::LearnError;
+pub use model::{Footholds, InputError, Interval, Robot, Side, Task};

@@ -8,8 +8,8 @@
 mod baseline_walks {
     use safegait::baselines::Method;
     use safegait::baselines::walking::{BaselineWalking, WALK_METHODS, compare_walks, walk_method};
+    use safegait::plan::generator::verify_trajectory;
     use safegait::sim::fall::HEIGHT_TOLERANCE_M;
-    use safegait::walk::generator::verify_trajectory;
     use safegait::walk::{Mode, Overrides, Scenario, WalkResult, WalkingGenerator};
 
     fn builtin(name: &str) -> Scenario {

@@ -7,18 +7,18 @@
 #[allow(clippy::needless_range_loop)]
 mod baselines {
     use nalgebra::{Vector2, Vector3};
+    use safegait::apps::compare::{CompareConfig, compare};
     use safegait::baselines::lmpc::{self, Lmpc, LmpcConfig};
     use safegait::baselines::lqr_dcm::{LqrDcm, riccati};
     use safegait::baselines::mpc::{QpSettings, RowStrategy};
     use safegait::baselines::nmpc::{self, Nmpc};
     use safegait::baselines::{
-        CompareConfig, Generator, Method, MpcWeights, SampledTrajectory, Trajectory, compare,
-        evaluate,
+        Generator, Method, MpcWeights, SampledTrajectory, Trajectory, evaluate,
     };
     use safegait::constraints::{ConstraintSpec, Constraints};
-    use safegait::planner::PlanRequest;
-    use safegait::skill::{Formulation, LearnConfig, Skill};
-    use safegait::state::Eta;
+    use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+    use safegait::model::state::Eta;
+    use safegait::plan::PlanRequest;
     use safegait::{Robot, Task};
 
     const TASKS: [Task; 2] = [Task::Task1, Task::Task2];
@@ -70,7 +70,7 @@ mod baselines {
             let kkt = g.kkt(&s);
             assert!(kkt.max() < 1e-6, "{task:?}: {kkt:?}");
             // Starts at the task's first desired point (the state LC-KMP starts from).
-            let d = safegait::adapt::desired_points(&robot, &req.footholds, None);
+            let d = safegait::plan::desired::desired_points(&robot, &req.footholds, None);
             let e0 = s.trajectory.eval(0.0);
             for i in 0..9 {
                 assert!((e0[i] - d[0].eta[i]).abs() < 1e-12);
@@ -300,7 +300,7 @@ mod baselines {
                 let f = task.footholds(&robot);
                 let plan = match skill.plan(&PlanRequest::new(f)) {
                     Ok(p) => p,
-                    Err(safegait::planner::PlanError::Unsafe { plan, .. }) => *plan,
+                    Err(safegait::plan::PlanError::Unsafe { plan, .. }) => *plan,
                     Err(e) => panic!("{task:?}: {e}"),
                 };
                 let rep = plan.report.clone();
@@ -431,7 +431,7 @@ mod baselines {
     #[test]
     fn a_current_state_is_the_start_of_every_baseline() {
         let (robot, mut req) = request(Task::Task1);
-        let mut s = safegait::adapt::desired_points(&robot, &req.footholds, None)[0].eta;
+        let mut s = safegait::plan::desired::desired_points(&robot, &req.footholds, None)[0].eta;
         s[4] += 0.05; // a lateral push
         req.initial_state = Some(s);
         let gens: Vec<Box<dyn Generator>> = vec![

@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use safegait::LearnError;
 use safegait::learn::gmm::{Gmm, GmmConfig, GmmInit, VARIANCE_FLOOR};
 use safegait::learn::gmr::Gmr;
-use safegait::rng::Rng;
+use safegait::util::rng::Rng;
 
 /// Like the paper's data: 4 demonstrations x 141 samples of (t, 9-D CoM state) with
 /// t in [0, 1.4] s; the vertical CoM position, velocity and acceleration are exactly
@@ -715,7 +715,7 @@ mod gmr {
     mod properties {
         use super::*;
         use proptest::prelude::*;
-        use safegait::rng::Rng;
+        use safegait::util::rng::Rng;
 
         proptest! {
             #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20261216), ..ProptestConfig::default() })]

@@ -11,13 +11,13 @@ use std::sync::LazyLock;
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
+use safegait::constraints::diagnose::{ConstraintFamily, Infeasibility, Source, Step};
 use safegait::constraints::{Family, Phase};
 use safegait::demos::{DemoSet, Demonstration, default_walker2_set};
-use safegait::diagnose::{ConstraintFamily, Infeasibility, Source, Step};
-use safegait::planner::{Plan, PlanError, PlanRequest, PlannerSettings};
-use safegait::rng::Rng;
-use safegait::skill::{Formulation, LearnConfig, Skill};
-use safegait::state::Eta;
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::model::state::Eta;
+use safegait::plan::{Plan, PlanError, PlanRequest, PlannerSettings};
+use safegait::util::rng::Rng;
 use safegait::{Error, Footholds, InputError, LearnError, Robot, Side, Task};
 
 use common::{speed_at_end, violation, worst_between_grid};
@@ -36,9 +36,9 @@ static SKILL: LazyLock<Skill> = LazyLock::new(|| {
     .expect("learn")
 });
 
-const WALKER2_TOML: &str = include_str!("../../../robots/walker2.toml");
-const DEMO_1: &str = include_str!("../../../data/walker2/demo_1.csv");
-const DEMO_2: &str = include_str!("../../../data/walker2/demo_2.csv");
+const WALKER2_TOML: &str = include_str!("../robots/walker2.toml");
+const DEMO_1: &str = include_str!("../data/walker2/demo_1.csv");
+const DEMO_2: &str = include_str!("../data/walker2/demo_2.csv");
 const FOOTHOLDS: &str = "previous = [0.0, 0.1, 0.0]\ncurrent = [0.25, -0.1, 0.07]\nnext = [0.45, 0.1, 0.0]\nsupport = \"right\"\n";
 
 /// `text` with `from` replaced by `to`; panics if `from` is not there (the base changed).
@@ -189,10 +189,10 @@ fn infeasible_case(group: &'static str, what: &'static str, r: Result<Plan, Plan
     }
 }
 
-fn learn_case(group: &'static str, what: &'static str, r: Result<Skill, Error>) -> Case {
+fn learn_case(group: &'static str, what: &'static str, r: Result<Skill, LearnError>) -> Case {
     let msg = match r {
         Ok(_) => panic!("{what}: learned"),
-        Err(e) => e.to_string(),
+        Err(e) => Error::from(e).to_string(),
     };
     Case {
         group,
@@ -917,7 +917,7 @@ fn infeasible_requests_name_step_phase_time_and_family() {
 
         let i = infeasibility(SKILL.plan(&PlanRequest {
             initial_state: Some(if left {
-                safegait::state::mirror_eta(&far_state(&base))
+                safegait::model::state::mirror_eta(&far_state(&base))
             } else {
                 far_state(&base)
             }),
@@ -1061,7 +1061,7 @@ fn worst_on_grid(plan: &Plan) -> (f64, f64) {
 /// Plan `f` and check the result independently; `Ok(true)` for a verified plan that ends at
 /// rest, `Ok(false)` for a typed infeasibility from the certificate, `Err` otherwise.
 fn plan_and_check(
-    planner: &mut safegait::planner::Planner<'_>,
+    planner: &mut safegait::plan::Planner<'_>,
     f: Footholds,
     heights: Option<[f64; 3]>,
     between: bool,
@@ -1073,7 +1073,7 @@ fn plan_and_check(
     };
     match planner.plan(&req) {
         Ok(plan) => {
-            if !plan.samples.iter().all(safegait::state::all_finite) {
+            if !plan.samples.iter().all(safegait::model::state::all_finite) {
                 return Err(format!("non-finite sample for {f:?}"));
             }
             let (g, gt) = worst_on_grid(&plan);
@@ -1355,7 +1355,9 @@ proptest! {
 /// whose plans on the paper's tasks are finite and verified or refused with a typed error, or
 /// a typed learning error. Returns a one-line outcome.
 fn robust(set: &DemoSet, config: &LearnConfig) -> String {
-    let skill = match Skill::learn(&ROBOT, set, &ROBOT, config, &Formulation::safegait()) {
+    let skill = match Skill::learn(&ROBOT, set, &ROBOT, config, &Formulation::safegait())
+        .map_err(Error::from)
+    {
         Ok(s) => s,
         Err(e @ (Error::Learn(_) | Error::Input(_))) => {
             let msg = e.to_string();
@@ -1370,7 +1372,7 @@ fn robust(set: &DemoSet, config: &LearnConfig) -> String {
             .mean
             .iter()
             .chain(reference.cov.iter().map(|_| &reference.mean[0]))
-            .all(safegait::state::all_finite),
+            .all(safegait::model::state::all_finite),
         "non-finite reference mean"
     );
     assert!(
@@ -1384,7 +1386,7 @@ fn robust(set: &DemoSet, config: &LearnConfig) -> String {
     for task in [Task::Task1, Task::Task2] {
         match skill.plan(&PlanRequest::new(task.footholds(&ROBOT))) {
             Ok(plan) => {
-                assert!(plan.samples.iter().all(safegait::state::all_finite));
+                assert!(plan.samples.iter().all(safegait::model::state::all_finite));
                 assert!(plan.coefficients().iter().all(|v| v.is_finite()));
                 let rep = &plan.report;
                 for v in [
@@ -1403,7 +1405,7 @@ fn robust(set: &DemoSet, config: &LearnConfig) -> String {
             Err(PlanError::Unsafe { report, plan }) => {
                 // A skill that cannot follow its rows between grid points is reported, with
                 // finite numbers, never returned as valid.
-                assert!(plan.samples.iter().all(safegait::state::all_finite));
+                assert!(plan.samples.iter().all(safegait::model::state::all_finite));
                 assert!(report.violation_max_dense.is_finite());
                 outcomes.push("unsafe (refused)".into());
             }
@@ -1475,7 +1477,7 @@ fn extreme_kernel_widths_and_regularisation_give_no_nan() {
         cfg.kmp.h = h;
         assert!(matches!(
             Skill::learn(&ROBOT, &SET, &ROBOT, &cfg, &Formulation::safegait()),
-            Err(Error::Learn(LearnError::Unusable(_)))
+            Err(LearnError::Unusable(_))
         ));
     }
 }

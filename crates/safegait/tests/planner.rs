@@ -5,10 +5,10 @@ use std::sync::LazyLock;
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
+use safegait::apps::output::plan_csv;
 use safegait::demos::default_walker2_set;
-use safegait::io::results::plan_csv;
-use safegait::planner::{PlanError, PlanRequest};
-use safegait::skill::{Formulation, LearnConfig, Skill};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::plan::{PlanError, PlanRequest};
 use safegait::{Footholds, Robot, Task};
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);

@@ -9,11 +9,11 @@ mod common;
 use common::footholds_strategy;
 
 use proptest::prelude::*;
-use safegait::bench::replan_requests;
+use safegait::apps::bench::replan_requests;
+use safegait::apps::straightforward::{self, Solver};
 use safegait::demos::default_walker2_set;
-use safegait::planner::{PlanError, PlanRequest, PlannerSettings};
-use safegait::skill::{Formulation, LearnConfig, Skill};
-use safegait::straightforward::{self, Solver};
+use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::plan::{PlanError, PlanRequest, PlannerSettings};
 use safegait::{Robot, Task};
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);

@@ -8,12 +8,12 @@ mod sim {
     use nalgebra::{Vector2, Vector3};
     use safegait::capture::capture_region;
     use safegait::constraints::geometry::{Foot, Polygon};
-    use safegait::rng::Rng;
-    use safegait::robot::{Interval, Robot, Side};
+    use safegait::model::robot::{Interval, Robot, Side};
+    use safegait::model::state::Eta;
     use safegait::sim::controller::{Gains, Reference, control, project_onto_polygon};
     use safegait::sim::fall::{FallReason, StanceInfo, check_fall, viable_capture_region};
     use safegait::sim::vhip::{Vhip, VhipInput, VhipState};
-    use safegait::state::Eta;
+    use safegait::util::rng::Rng;
 
     const G: f64 = 9.81;
 

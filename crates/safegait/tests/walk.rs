@@ -9,9 +9,9 @@ mod walk {
     use std::path::Path;
 
     use nalgebra::{Vector2, Vector3};
+    use safegait::apps::walk_output::trajectory_csv;
+    use safegait::model::state::Eta;
     use safegait::sim::vhip::{Vhip, VhipInput, VhipState};
-    use safegait::state::Eta;
-    use safegait::walk::output::trajectory_csv;
     use safegait::walk::{
         CycleRequest, Generated, GeneratorError, Mode, Overrides, Scenario, SkillBank, Trajectory,
         WalkResult, WalkingGenerator, walk, walk_with,

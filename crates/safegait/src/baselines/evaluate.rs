@@ -14,11 +14,11 @@ use serde::Serialize;
 
 use super::trajectory::Trajectory;
 use crate::constraints::{ConstraintSpec, Constraints, Family, Phase, dcm};
-use crate::footsteps::Footholds;
-use crate::planner::DcmErrors;
-use crate::robot::Robot;
-use crate::skill::time_grid;
-use crate::state::Eta;
+use crate::learn::skill::time_grid;
+use crate::model::footholds::Footholds;
+use crate::model::robot::Robot;
+use crate::model::state::Eta;
+use crate::plan::DcmErrors;
 
 /// Spacing of the evaluation grid (s): the planner's dense verification grid.
 pub const DENSE_DT_S: f64 = 0.001;

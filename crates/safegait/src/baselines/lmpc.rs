@@ -45,9 +45,9 @@ use super::mpc::{
 use super::trajectory::PiecewiseJerk;
 use super::{BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats};
 use crate::constraints::{ConstraintSpec, Constraints, OneStepTiming, PhaseTimes};
-use crate::planner::PlanRequest;
+use crate::model::robot::{Interval, Robot};
+use crate::plan::PlanRequest;
 use crate::qp::KktResiduals;
-use crate::robot::{Interval, Robot};
 
 /// Settings of the linear MPC.
 #[derive(Debug, Clone)]

@@ -50,10 +50,10 @@ use super::{
     BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats, mix, support_weights,
 };
 use crate::constraints::{ConstraintSpec, Constraints, PhaseTimes};
-use crate::error::InputError;
-use crate::planner::PlanRequest;
-use crate::robot::Robot;
-use crate::state::Eta;
+use crate::model::InputError;
+use crate::model::robot::Robot;
+use crate::model::state::Eta;
+use crate::plan::PlanRequest;
 
 /// Settings of the LQR-DCM generator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

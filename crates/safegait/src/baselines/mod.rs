@@ -7,7 +7,7 @@
 //! | `lmpc_safe`    | the same with passive safety, Pajon & Wieber 2019 (ref. [9])    | [`lmpc`] |
 //! | `nmpc_sqp`     | NMPC with the nonlinear CoP of the variable-height model, solved by SQP, Ding et al. 2019 (ref. [44]), with the terminal conditions (36), (41), (44) | [`nmpc`] |
 //! | `lqr_dcm`      | time-varying DCM with an LQR on the DCM error, Hopkins, Hong & Leonessa 2014 (ref. [30]) | [`lqr_dcm`] |
-//! | `lc_kmp`       | the project's planner ([`crate::planner`])                      | [`LcKmp`] |
+//! | `lc_kmp`       | the project's planner ([`crate::plan`])                      | [`LcKmp`] |
 //!
 //! # The walker-facing interface
 //!
@@ -30,7 +30,6 @@
 //! [`Generator`] behind the walk's [`WalkingGenerator`](crate::walk::WalkingGenerator) and
 //! runs the brake and robust tasks of Section VII-E2 (Fig. 16) in the simulation.
 
-pub mod compare;
 pub mod evaluate;
 pub mod lmpc;
 pub mod lqr_dcm;
@@ -44,16 +43,15 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use crate::adapt::desired_points_with_heights;
-use crate::error::InputError;
-use crate::footsteps::Footholds;
-use crate::planner::{PlanError, PlanRequest};
+use crate::learn::skill::Skill;
+use crate::model::InputError;
+use crate::model::footholds::Footholds;
+use crate::model::robot::Robot;
+use crate::model::state::Eta;
+use crate::plan::desired::desired_points_with_heights;
+use crate::plan::{PlanError, PlanRequest};
 use crate::qp::QpError;
-use crate::robot::Robot;
-use crate::skill::Skill;
-use crate::state::Eta;
 
-pub use compare::{CompareConfig, Comparison, MethodResult, compare};
 pub use evaluate::{Evaluation, Safety, evaluate};
 pub use lmpc::{Lmpc, LmpcConfig};
 pub use lqr_dcm::{LqrDcm, LqrDcmConfig};
@@ -171,7 +169,7 @@ pub enum BaselineError {
     Plot(String),
     /// Learning the LC-KMP skill failed.
     #[error("lc_kmp: {0}")]
-    Learn(#[from] crate::error::Error),
+    Learn(#[from] crate::learn::LearnError),
 }
 
 /// Counters of one solve (what the method spent its time on).
@@ -278,7 +276,7 @@ pub struct Prepared {
     pub initial: Eta,
     /// The four desired points of Section VI (world frame), the first replaced by the
     /// current state when one is given.
-    pub desired: [crate::adapt::DesiredPoint; 4],
+    pub desired: [crate::plan::desired::DesiredPoint; 4],
 }
 
 impl Prepared {
@@ -330,7 +328,7 @@ pub(crate) fn mix(w: [f64; 3], v: [f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use crate::constraints::{ConstraintSpec, Constraints, PhaseTimes};
-    use crate::footsteps::Task;
+    use crate::model::footholds::Task;
 
     #[test]
     fn support_weights_reproduce_the_support_height_of_eq_8() {

@@ -36,10 +36,10 @@ use serde::Serialize;
 
 use super::{Prepared, mix, support_weights};
 use crate::constraints::{PhaseTimes, Row};
-use crate::error::InputError;
+use crate::model::InputError;
+use crate::model::robot::{Interval, Robot};
+use crate::model::state::Eta;
 use crate::qp::{ActiveSetSolver, DenseQp, GiSettings, KktResiduals, QpError, kkt_residuals};
-use crate::robot::{Interval, Robot};
-use crate::state::Eta;
 
 /// The prediction horizon: `n` intervals of `dt` covering the two steps `[0, 2T]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

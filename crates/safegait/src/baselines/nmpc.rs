@@ -42,10 +42,10 @@ use super::mpc::{
 use super::trajectory::PiecewiseJerk;
 use super::{BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats};
 use crate::constraints::{ConstraintSpec, Constraints, OneStepTiming, PhaseTimes};
-use crate::planner::PlanRequest;
+use crate::model::robot::Robot;
+use crate::model::state::Eta;
+use crate::plan::PlanRequest;
 use crate::qp::{KktResiduals, kkt_residuals};
-use crate::robot::Robot;
-use crate::state::Eta;
 
 /// Settings of the NMPC.
 #[derive(Debug, Clone)]

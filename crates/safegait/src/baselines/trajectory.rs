@@ -3,8 +3,8 @@
 
 use std::fmt;
 
-use crate::planner::Plan;
-use crate::state::Eta;
+use crate::model::state::Eta;
+use crate::plan::Plan;
 
 /// A CoM trajectory over `[0, duration]`, evaluable at any time (clamped to the interval).
 pub trait Trajectory: fmt::Debug + Send + Sync {

@@ -16,7 +16,7 @@
 //! - the trajectory is the baseline's own (piecewise jerk for the MPCs, the RK4 samples of
 //!   LQR-DCM), evaluated at the runner's 1 kHz ticks;
 //! - no report and no constraints: the runner checks every baseline trajectory itself with
-//!   [`verify_trajectory`](crate::walk::generator::verify_trajectory) against the scenario's
+//!   [`verify_trajectory`](crate::plan::generator::verify_trajectory) against the scenario's
 //!   rows, the same rows LC-KMP's planner verifies against, so all methods are measured
 //!   alike.
 //!
@@ -40,10 +40,11 @@ use serde::Serialize;
 
 use super::{BaselineError, Generator, LqrDcm, Method, Nmpc};
 use super::{Lmpc, LmpcConfig, NmpcConfig};
-use crate::error::{Error, InputError};
-use crate::robot::Robot;
-use crate::state::Eta;
-use crate::walk::generator::{CycleRequest, Generated, GeneratorError, Trajectory};
+use crate::error::Error;
+use crate::model::InputError;
+use crate::model::robot::Robot;
+use crate::model::state::Eta;
+use crate::plan::generator::{CycleRequest, Generated, GeneratorError, Trajectory};
 use crate::walk::sweep::{SweepSettings, sweep_direction};
 use crate::walk::{
     Mode, Scenario, SkillBank, StepTiming, WalkError, WalkSummary, WalkingGenerator,

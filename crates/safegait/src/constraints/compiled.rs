@@ -8,8 +8,8 @@
 //! apart (tested for equality on every grid time).
 
 use super::{Bound, Constraints, Family, Phase, Row, dcm};
-use crate::robot::Interval;
-use crate::state::Eta;
+use crate::model::robot::Interval;
+use crate::model::state::Eta;
 
 /// Phases and first-step one-step offsets at a fixed list of times.
 #[derive(Debug, Clone)]
@@ -298,8 +298,8 @@ impl<'c> CompiledRows<'c> {
 mod tests {
     use super::*;
     use crate::constraints::ConstraintSpec;
-    use crate::footsteps::Task;
-    use crate::robot::Robot;
+    use crate::model::footholds::Task;
+    use crate::model::robot::Robot;
 
     #[test]
     fn compiled_rows_equal_the_reference_rows_at_every_time() {

@@ -7,7 +7,7 @@
 //! Double support: the convex hull of both soles, one row per edge (units m).
 
 use super::{Axis, Bound, Constraints, Family, Phase, Variant, label, push_two_sided};
-use crate::robot::Interval;
+use crate::model::robot::Interval;
 
 pub(crate) fn push_rows(
     c: &Constraints,

@@ -6,7 +6,7 @@ use super::{
     Axis, Bound, Constraints, Family, OneStepTiming, Phase, Variant, label, push_two_sided,
 };
 use crate::capture::step_offsets;
-use crate::robot::Interval;
+use crate::model::robot::Interval;
 
 /// Time until the swing foot touches down, as used in the one-step offsets of the first
 /// step: the paper's `T` (eq. 17) or the time actually left (lever L1).

@@ -2,7 +2,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use crate::robot::Interval;
+use crate::model::robot::Interval;
 
 /// A foothold with its sole rectangle (`r_lo <= p - d <= r_hi`, DESIGN.md section 1).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -14,6 +14,7 @@
 pub mod compiled;
 pub mod cop;
 pub mod dcm;
+pub mod diagnose;
 pub mod friction;
 pub mod geometry;
 pub mod vertical;
@@ -22,9 +23,9 @@ use std::fmt;
 
 use serde::Serialize;
 
-use crate::footsteps::Footholds;
-use crate::robot::{Interval, Robot, Side};
-use crate::state::Eta;
+use crate::model::footholds::Footholds;
+use crate::model::robot::{Interval, Robot, Side};
+use crate::model::state::Eta;
 use geometry::{Foot, Polygon};
 
 /// The constraint families.

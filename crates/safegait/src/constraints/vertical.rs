@@ -3,7 +3,7 @@
 //! intersection, DESIGN.md section 3).
 
 use super::{Axis, Bound, Constraints, Family, Phase, Variant, label};
-use crate::robot::Interval;
+use crate::model::robot::Interval;
 
 /// `z_lo + d_z <= c_z <= z_hi + d_z` (eq. 23) for each foot in contact.
 pub(crate) fn push_height_rows(

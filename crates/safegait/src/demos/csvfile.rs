@@ -13,9 +13,9 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::error::InputError;
-use crate::io::toml_util::read_text;
-use crate::state::{ETA_COLUMNS, Eta};
+use crate::model::InputError;
+use crate::model::state::{ETA_COLUMNS, Eta};
+use crate::model::toml_util::read_text;
 
 use super::Demonstration;
 

@@ -19,9 +19,9 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::error::InputError;
-use crate::io::toml_util::{locate, parse_toml, read_text};
-use crate::robot::{Robot, Side};
+use crate::model::InputError;
+use crate::model::robot::{Robot, Side};
+use crate::model::toml_util::{locate, parse_toml, read_text};
 
 use super::csvfile::{ParsedCsv, demo_csv_string, parse_demo_csv};
 use super::{DemoSet, GeneratorInfo};

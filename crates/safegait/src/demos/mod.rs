@@ -18,9 +18,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::error::InputError;
-use crate::robot::Side;
-use crate::state::Eta;
+use crate::model::InputError;
+use crate::model::robot::Side;
+use crate::model::state::Eta;
 
 pub mod csvfile;
 pub mod manifest;
@@ -111,24 +111,12 @@ impl DemoSet {
 /// Path of the shipped Walker2 set relative to the workspace root.
 pub const WALKER2_DIR: &str = "data/walker2";
 
-const WALKER2_MANIFEST: &str = include_str!("../../../../data/walker2/manifest.toml");
+const WALKER2_MANIFEST: &str = include_str!("../../data/walker2/manifest.toml");
 const WALKER2_FILES: [(&str, &str); 4] = [
-    (
-        "demo_1.csv",
-        include_str!("../../../../data/walker2/demo_1.csv"),
-    ),
-    (
-        "demo_2.csv",
-        include_str!("../../../../data/walker2/demo_2.csv"),
-    ),
-    (
-        "demo_3.csv",
-        include_str!("../../../../data/walker2/demo_3.csv"),
-    ),
-    (
-        "demo_4.csv",
-        include_str!("../../../../data/walker2/demo_4.csv"),
-    ),
+    ("demo_1.csv", include_str!("../../data/walker2/demo_1.csv")),
+    ("demo_2.csv", include_str!("../../data/walker2/demo_2.csv")),
+    ("demo_3.csv", include_str!("../../data/walker2/demo_3.csv")),
+    ("demo_4.csv", include_str!("../../data/walker2/demo_4.csv")),
 ];
 
 /// The shipped Walker2 demonstrations (`data/walker2/`, embedded in the library): exactly

@@ -73,10 +73,10 @@ use std::collections::BTreeMap;
 
 use nalgebra::{Matrix3, Matrix4, RowVector3, RowVector4, Vector3, Vector4};
 
-use crate::error::InputError;
-use crate::rng::Rng;
-use crate::robot::{Robot, Side};
-use crate::state::Eta;
+use crate::model::InputError;
+use crate::model::robot::{Robot, Side};
+use crate::model::state::Eta;
+use crate::util::rng::Rng;
 
 use super::{DemoSet, Demonstration, GeneratorInfo};
 

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use proptest::prelude::*;
 
 use super::*;
-use crate::robot::Robot;
-use crate::state::{ACC, POS, VEL, X, Y, Z};
+use crate::model::robot::Robot;
+use crate::model::state::{ACC, POS, VEL, X, Y, Z};
 
 /// A fresh, empty scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
@@ -581,7 +581,7 @@ fn bad_csv_files_are_refused_with_line_and_column() {
 #[test]
 fn derivatives_from_positions_match_analytic_ones() {
     // x(t) = 0.1 sin(3 t) + 0.05 t^2, non-uniform sampling around 10 ms.
-    let mut rng = crate::rng::Rng::new(5);
+    let mut rng = crate::util::rng::Rng::new(5);
     let mut t = vec![0.0];
     for _ in 0..140 {
         let last = t[t.len() - 1];

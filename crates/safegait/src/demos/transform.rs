@@ -2,9 +2,9 @@
 //! and kinematic scaling to another robot (paper Remark 3 and Section VII-E, DESIGN.md
 //! section 6).
 
-use crate::error::InputError;
-use crate::robot::Robot;
-use crate::state::{ACC, POS, VEL, mirror_eta};
+use crate::model::InputError;
+use crate::model::robot::Robot;
+use crate::model::state::{ACC, POS, VEL, mirror_eta};
 
 use super::{DemoSet, Demonstration};
 

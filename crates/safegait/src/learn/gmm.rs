@@ -57,8 +57,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::LearnError;
-use crate::rng::Rng;
+use crate::learn::LearnError;
+use crate::util::rng::Rng;
 
 /// Absolute variance added to every covariance diagonal (in squared data units), on top of
 /// the relative [`GmmConfig::regularization`]. Keeps constant coordinates positive definite.

@@ -34,7 +34,7 @@
 
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 
-use crate::error::LearnError;
+use crate::learn::LearnError;
 use crate::learn::gmm::{
     Gmm, cholesky_lower, normalise_log_weights, scaled_norm, solve_lower_in_place,
 };

@@ -49,9 +49,11 @@ impl GaussianKernel {
     }
 
     /// The full 9x9 block of eq. (34), `block (x) I_3`, in the `eta` ordering.
-    pub fn block9(&self, t: f64, s: f64) -> crate::state::Mat9 {
+    pub fn block9(&self, t: f64, s: f64) -> crate::model::state::Mat9 {
         let b = self.block(t, s);
-        crate::state::Mat9::from_fn(|i, j| if i % 3 == j % 3 { b[i / 3][j / 3] } else { 0.0 })
+        crate::model::state::Mat9::from_fn(
+            |i, j| if i % 3 == j % 3 { b[i / 3][j / 3] } else { 0.0 },
+        )
     }
 }
 

@@ -19,10 +19,10 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::LearnError;
+use crate::learn::LearnError;
 use crate::learn::kernel::GaussianKernel;
-use crate::simd;
-use crate::state::{Eta, Mat9};
+use crate::model::state::{Eta, Mat9};
+use crate::util::simd;
 
 /// Hyper-parameters of KMP.
 #[derive(Debug, Clone, PartialEq)]

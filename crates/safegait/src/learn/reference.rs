@@ -1,7 +1,7 @@
 //! The probabilistic reference trajectory `D_r = {t_n, mu_n, Sigma_n}` that GMR retrieves
 //! from the demonstrations (Section V-B) and that KMP imitates.
 
-use crate::state::{Eta, Mat9, mirror_cov, mirror_eta};
+use crate::model::state::{Eta, Mat9, mirror_cov, mirror_eta};
 
 /// Means and covariances of `eta` at the reference times.
 #[derive(Debug, Clone, PartialEq)]

@@ -62,7 +62,7 @@
 use nalgebra::DMatrix;
 
 use super::QpError;
-use crate::simd;
+use crate::util::simd;
 
 /// Marks a row that is not in the active set.
 const INACTIVE: usize = usize::MAX;

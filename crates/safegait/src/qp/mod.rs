@@ -31,10 +31,12 @@
 
 pub mod gi;
 pub mod kkt;
+#[cfg(feature = "cross-check")]
 pub mod reference;
 
 pub use gi::{ActiveSetSolver, DenseQp, GiSettings, GiStatus};
 pub use kkt::{KktResiduals, kkt_residuals};
+#[cfg(feature = "cross-check")]
 pub use reference::{ReferenceSolution, solve_reference};
 
 /// Errors of the QP layer.

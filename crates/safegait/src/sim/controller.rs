@@ -18,7 +18,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use crate::constraints::geometry::Polygon;
-use crate::state::Eta;
+use crate::model::state::Eta;
 
 use super::vhip::{VhipInput, VhipState};
 

@@ -26,7 +26,7 @@ use nalgebra::Vector2;
 use serde::Serialize;
 
 use crate::constraints::geometry::{Foot, Polygon};
-use crate::robot::{Interval, Robot, Side};
+use crate::model::robot::{Interval, Robot, Side};
 
 /// Tolerance on the height limits (23) before a fall is declared (m): the planner keeps
 /// `c_z - d_z` inside the limits to 1e-6 on its dense grid, and the simulation tracks its

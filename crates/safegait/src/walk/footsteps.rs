@@ -17,7 +17,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
-use crate::robot::Side;
+use crate::model::robot::Side;
 
 /// One generator segment (validated).
 #[derive(Debug, Clone, PartialEq)]

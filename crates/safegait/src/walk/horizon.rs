@@ -35,18 +35,18 @@ use nalgebra::{Vector2, Vector3};
 
 use crate::constraints::{ConstraintSpec, Constraints, Phase};
 use crate::error::Error;
-use crate::footsteps::Footholds;
-use crate::planner::{Plan, PlanError, PlanRequest, PlannerSettings};
-use crate::robot::{Interval, Robot};
-use crate::skill::Skill;
-use crate::state::Eta;
+use crate::learn::skill::Skill;
+use crate::model::footholds::Footholds;
+use crate::model::robot::{Interval, Robot};
+use crate::model::state::Eta;
+use crate::plan::{Plan, PlanError, PlanRequest, PlannerSettings};
 
 use super::footsteps::{Foothold, StepTiming};
-use super::generator::{
+use super::scenario::{Scenario, TICK_S};
+use crate::plan::generator::{
     CycleReport, CycleRequest, Generated, GeneratorError, Trajectory, WalkingGenerator,
     verify_trajectory,
 };
-use super::scenario::{Scenario, TICK_S};
 
 /// Skills learned for the walk, one per distinct step timing.
 #[derive(Debug, Clone)]

@@ -21,18 +21,15 @@
 //! - [`sweep`]: the largest push a walk survives (bisection on the impulse).
 
 pub mod footsteps;
-pub mod generator;
 pub mod horizon;
-pub mod output;
-pub mod plots;
 pub mod runner;
 pub mod scenario;
 pub mod sweep;
 
-pub use footsteps::{Foothold, Segment, StepTiming};
-pub use generator::{
+pub use crate::plan::generator::{
     CycleReport, CycleRequest, Generated, GeneratorError, Trajectory, WalkingGenerator,
 };
+pub use footsteps::{Foothold, Segment, StepTiming};
 pub use horizon::{CyclePlan, Outcome, SkillBank};
 pub use runner::{
     Mode, ReplanEvent, Sample, WalkError, WalkResult, WalkSummary, Walker, walk, walk_with,

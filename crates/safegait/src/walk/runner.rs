@@ -10,17 +10,18 @@ use serde::Serialize;
 
 use crate::constraints::Phase;
 use crate::constraints::geometry::{Foot, Polygon};
-use crate::error::{Error, InputError};
-use crate::robot::Interval;
+use crate::error::Error;
+use crate::model::InputError;
+use crate::model::robot::Interval;
+use crate::model::state::Eta;
 use crate::sim::controller::{Command, Reference, control};
 use crate::sim::fall::{FallReason, StanceInfo, check_fall, is_stopped};
 use crate::sim::push::{Push, PushSize};
 use crate::sim::vhip::{Vhip, VhipInput, VhipState};
-use crate::state::Eta;
 
-use super::generator::{GeneratorError, WalkingGenerator};
 use super::horizon::{CyclePlan, Outcome, SkillBank, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
+use crate::plan::generator::{GeneratorError, WalkingGenerator};
 
 /// Whether replanning starts from the measured (simulated) state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -638,8 +639,8 @@ impl<'a> Walker<'a> {
                 Phase::Ss2 => (contact(&cur, false), contact(&next, true)),
             };
             let feet = match side {
-                crate::robot::Side::Left => [s_foot, o_foot],
-                crate::robot::Side::Right => [o_foot, s_foot],
+                crate::model::robot::Side::Left => [s_foot, o_foot],
+                crate::model::robot::Side::Right => [o_foot, s_foot],
             };
             let nan2 = [f64::NAN; 2];
             self.samples.push(Sample {

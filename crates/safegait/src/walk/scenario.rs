@@ -14,13 +14,13 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 
 use crate::demos::DemoSet;
-use crate::error::InputError;
-use crate::footsteps::Footholds;
-use crate::io::toml_util::{key_line, parse_toml, read_text};
-use crate::robot::{Robot, Side};
+use crate::learn::skill::{Formulation, LearnConfig};
+use crate::model::InputError;
+use crate::model::footholds::Footholds;
+use crate::model::robot::{Robot, Side};
+use crate::model::toml_util::{key_line, parse_toml, read_text};
 use crate::sim::controller::Gains;
 use crate::sim::push::{Push, PushDirection, PushSize};
-use crate::skill::{Formulation, LearnConfig};
 
 use super::footsteps::{Foothold, Segment, StepTiming, generate};
 
@@ -37,12 +37,12 @@ pub const BUILTIN: [&str; 6] = [
 /// The text of a built-in scenario (`scenarios/<name>.toml`, embedded).
 pub fn builtin_text(name: &str) -> Option<&'static str> {
     Some(match name {
-        "stone" => include_str!("../../../../scenarios/stone.toml"),
-        "stairs" => include_str!("../../../../scenarios/stairs.toml"),
-        "stretch" => include_str!("../../../../scenarios/stretch.toml"),
-        "coman-stairs" => include_str!("../../../../scenarios/coman-stairs.toml"),
-        "coman-brake" => include_str!("../../../../scenarios/coman-brake.toml"),
-        "coman-push" => include_str!("../../../../scenarios/coman-push.toml"),
+        "stone" => include_str!("../../scenarios/stone.toml"),
+        "stairs" => include_str!("../../scenarios/stairs.toml"),
+        "stretch" => include_str!("../../scenarios/stretch.toml"),
+        "coman-stairs" => include_str!("../../scenarios/coman-stairs.toml"),
+        "coman-brake" => include_str!("../../scenarios/coman-brake.toml"),
+        "coman-push" => include_str!("../../scenarios/coman-push.toml"),
         _ => return None,
     })
 }

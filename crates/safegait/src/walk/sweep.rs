@@ -11,12 +11,12 @@
 
 use serde::Serialize;
 
-use crate::error::InputError;
+use crate::model::InputError;
 use crate::sim::push::{Push, PushDirection, PushSize};
 
-use super::generator::WalkingGenerator;
 use super::runner::{Mode, WalkError, Walker};
 use super::scenario::Scenario;
+use crate::plan::generator::WalkingGenerator;
 
 /// Settings of a sweep.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,8 +5,8 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use safegait::planner::Plan;
-use safegait::state::Eta;
+use safegait::model::state::Eta;
+use safegait::plan::Plan;
 use safegait::{Footholds, Robot, Side};
 
 /// True omega of eq. (8) with the support height of the phase (linear transfer in DS).

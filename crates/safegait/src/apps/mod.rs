@@ -1,0 +1,12 @@
+//! Applications built on the library: latency benchmarks, the lever study, the comparison
+//! with the paper's baselines, the straightforward check of the planner, result files and
+//! plots. Behind the `apps` feature (on for the CLI).
+
+pub mod bench;
+pub mod compare;
+pub mod output;
+#[cfg(feature = "plots")]
+pub mod report;
+pub mod straightforward;
+pub mod study;
+pub mod walk_output;

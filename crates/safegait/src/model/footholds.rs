@@ -1,0 +1,205 @@
+//! Footholds of one two-step plan (`d^{i-1}`, `d^i`, `d^{i+1}`, DESIGN.md section 1), the
+//! built-in tasks of Section VII-B/C, and the footholds file format.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::model::InputError;
+use crate::model::robot::{Robot, Side};
+use crate::model::toml_util::{locate, parse_toml, read_text};
+
+/// The three footholds a plan needs (centres of the soles, world frame, metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footholds {
+    /// `d^{i-1}`: where the swing foot lifts off (the other foot than `current`).
+    pub previous: Vector3<f64>,
+    /// `d^i`: the support foot during the first step.
+    pub current: Vector3<f64>,
+    /// `d^{i+1}`: where the swing foot lands and where the robot must be able to stop.
+    pub next: Vector3<f64>,
+    /// Which foot `current` is.
+    pub support: Side,
+}
+
+/// Built-in tasks of the paper (Section VII-B/C, DESIGN.md section 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Task {
+    /// Flat ground, constant height 0.61 m, step length 0.15 m.
+    Task1,
+    /// Step lengths 0.25 then 0.20 m, step heights +0.07 then -0.07 m.
+    Task2,
+}
+
+impl Task {
+    /// `task1` / `task2`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Task1 => "task1",
+            Task::Task2 => "task2",
+        }
+    }
+
+    /// The task's footholds for a robot with nominal step width `|l_y|`, right support.
+    ///
+    /// Resolution (README "Method notes"): the paper's "current" and "next" step lengths are
+    /// `d^i - d^{i-1}` and `d^{i+1} - d^i`, and likewise for the step heights, so for Task 2
+    /// `d^{i-1} = (0, w/2, 0)`, `d^i = (0.25, -w/2, 0.07)`, `d^{i+1} = (0.45, w/2, 0)`.
+    pub fn footholds(self, robot: &Robot) -> Footholds {
+        let w = robot.nominal_step_width_m;
+        let (l1, l2, h1, h2) = match self {
+            Task::Task1 => (0.15, 0.15, 0.0, 0.0),
+            Task::Task2 => (0.25, 0.20, 0.07, -0.07),
+        };
+        Footholds {
+            previous: Vector3::new(0.0, w / 2.0, 0.0),
+            current: Vector3::new(l1, -w / 2.0, h1),
+            next: Vector3::new(l1 + l2, w / 2.0, h1 + h2),
+            support: Side::Right,
+        }
+    }
+}
+
+impl std::str::FromStr for Task {
+    type Err = InputError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "task1" => Ok(Task::Task1),
+            "task2" => Ok(Task::Task2),
+            other => Err(InputError::field(
+                "task",
+                format!("unknown task {other:?}; expected task1 or task2"),
+            )),
+        }
+    }
+}
+
+/// On-disk layout of a footholds file.
+#[derive(Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct FootholdsFile {
+    previous: [f64; 3],
+    current: [f64; 3],
+    next: [f64; 3],
+    support: Side,
+}
+
+impl Footholds {
+    /// Load a footholds file: `previous`, `current`, `next` = `[x, y, z]` in metres and
+    /// `support = "right"` or `"left"`.
+    pub fn from_file(path: &Path) -> Result<Self, InputError> {
+        let text = read_text(path)?;
+        Self::from_toml_str(&text, Some(path))
+    }
+
+    /// Parse footholds TOML text (`path` only labels errors). Values are checked for being
+    /// finite; reachability is [`Footholds::check_reachable`].
+    pub fn from_toml_str(text: &str, path: Option<&Path>) -> Result<Self, InputError> {
+        let f: FootholdsFile = parse_toml(text, path)?;
+        let label = |e: InputError| match path {
+            Some(p) => e.in_file(p),
+            None => e,
+        };
+        for (key, v) in [
+            ("previous", f.previous),
+            ("current", f.current),
+            ("next", f.next),
+        ] {
+            if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
+                return Err(label(locate(
+                    InputError::field(key, format!("coordinates must be finite, got {bad}")),
+                    text,
+                    "",
+                    0,
+                    key,
+                )));
+            }
+        }
+        Ok(Footholds {
+            previous: Vector3::from(f.previous),
+            current: Vector3::from(f.current),
+            next: Vector3::from(f.next),
+            support: f.support,
+        })
+    }
+
+    /// The footholds as TOML in the documented format.
+    pub fn to_toml_string(&self) -> String {
+        let f = FootholdsFile {
+            previous: self.previous.into(),
+            current: self.current.into(),
+            next: self.next.into(),
+            support: self.support,
+        };
+        toml::to_string(&f).unwrap_or_default()
+    }
+
+    /// Check that both steps of the plan are within the robot's reach: the step that put
+    /// `current` down (made while standing on `previous`) and the step to `next` (made while
+    /// standing on `current`), in length, width (feet must not cross) and rise.
+    pub fn check_reachable(&self, robot: &Robot) -> Result<(), InputError> {
+        super::reach::check_reach(robot, self).map_err(|e| InputError::field(e.step.to(), e.reason))
+    }
+
+    /// Footholds mirrored in y (for planning a left-support step in the right-support frame).
+    pub fn mirrored(&self) -> Footholds {
+        let m = |v: Vector3<f64>| Vector3::new(v.x, -v.y, v.z);
+        Footholds {
+            previous: m(self.previous),
+            current: m(self.current),
+            next: m(self.next),
+            support: self.support.other(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tasks_are_reachable_for_walker2() {
+        let r = Robot::walker2();
+        for t in [Task::Task1, Task::Task2] {
+            t.footholds(&r).check_reachable(&r).expect("reachable");
+        }
+    }
+
+    #[test]
+    fn file_roundtrip_and_errors() {
+        let r = Robot::walker2();
+        let f = Task::Task2.footholds(&r);
+        let back = Footholds::from_toml_str(&f.to_toml_string(), None).expect("parse");
+        assert_eq!(back, f);
+        let err = Footholds::from_toml_str(
+            "previous = [0,0,0]\ncurrent = [0,0]\nnext=[0,0,0]\nsupport=\"right\"\n",
+            Some(Path::new("f.toml")),
+        )
+        .unwrap_err();
+        assert_eq!(err.line, Some(2), "{err}");
+        let err = Footholds::from_toml_str(
+            "previous = [0,0,0]\ncurrent = [0,0,0]\nnext=[0,0,0]\nsupport=\"up\"\n",
+            None,
+        )
+        .unwrap_err();
+        assert_eq!(err.line, Some(4), "{err}");
+    }
+
+    #[test]
+    fn unreachable_steps_are_named() {
+        let r = Robot::walker2();
+        let mut f = Task::Task1.footholds(&r);
+        f.next.x = f.current.x + 0.5;
+        let err = f.check_reachable(&r).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("next"));
+        let mut f = Task::Task1.footholds(&r);
+        f.next.y = f.current.y - 0.05;
+        let err = f.check_reachable(&r).unwrap_err();
+        assert!(err.message.contains("cross"), "{err}");
+        let mut f = Task::Task1.footholds(&r);
+        f.current.z = 0.3;
+        let err = f.check_reachable(&r).unwrap_err();
+        assert_eq!(err.field.as_deref(), Some("current"));
+    }
+}

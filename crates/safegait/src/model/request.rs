@@ -1,0 +1,127 @@
+//! What to plan: a [`PlanRequest`] (plain data) and its validation into a
+//! [`ValidRequest`], the only form in which a request reaches a planner or a baseline.
+
+use super::error::InputError;
+use super::footholds::Footholds;
+use super::reach::{ReachError, check_reach};
+use super::robot::Robot;
+use super::state::{Eta, all_finite};
+
+/// What to plan: three footholds with the support side, optionally the robot's current
+/// state and the nominal CoM height over each foothold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// The three footholds and the support side.
+    pub footholds: Footholds,
+    /// The robot's current state (world frame); replaces the first desired point.
+    pub initial_state: Option<Eta>,
+    /// Nominal CoM height above each foothold (previous, current, next) in metres; `None`
+    /// uses the robot's `z_c` for all three (eqs. 42-44). Crouching or stretching sets these.
+    pub com_heights_m: Option<[f64; 3]>,
+}
+
+impl PlanRequest {
+    /// A request without a current state.
+    pub fn new(footholds: Footholds) -> Self {
+        PlanRequest {
+            footholds,
+            initial_state: None,
+            com_heights_m: None,
+        }
+    }
+
+    /// The same request starting from the robot's current state (world frame).
+    pub fn with_state(mut self, state: Eta) -> Self {
+        self.initial_state = Some(state);
+        self
+    }
+
+    /// The same request with a nominal CoM height over each foothold (previous, current,
+    /// next), metres above the foothold.
+    pub fn with_com_heights(mut self, heights_m: [f64; 3]) -> Self {
+        self.com_heights_m = Some(heights_m);
+        self
+    }
+
+    /// Check the request for `robot`, once: both steps within reach ([`check_reach`]), a
+    /// finite current state and nominal CoM heights within the robot's height limits.
+    pub fn validate(&self, robot: &Robot) -> Result<ValidRequest, RequestError> {
+        check_reach(robot, &self.footholds).map_err(RequestError::Reach)?;
+        if self.initial_state.as_ref().is_some_and(|s| !all_finite(s)) {
+            return Err(RequestError::Input(InputError::field(
+                "initial_state",
+                "the current state must be finite",
+            )));
+        }
+        let heights = self
+            .com_heights_m
+            .unwrap_or([robot.nominal_com_height_m; 3]);
+        for (h, name) in heights.iter().zip(["previous", "current", "next"]) {
+            if !robot.height_m.contains(*h, 1e-12) {
+                return Err(RequestError::Input(InputError::field(
+                    "com_heights_m",
+                    format!(
+                        "nominal CoM height {h} m over the {name} foothold is outside the robot's height limits [{}, {}] m",
+                        robot.height_m.min, robot.height_m.max
+                    ),
+                )));
+            }
+        }
+        Ok(ValidRequest {
+            request: self.clone(),
+            heights,
+        })
+    }
+}
+
+/// A request that passed [`PlanRequest::validate`] for a robot (it exists only validated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidRequest {
+    request: PlanRequest,
+    heights: [f64; 3],
+}
+
+impl ValidRequest {
+    /// The footholds (both steps within reach).
+    pub fn footholds(&self) -> &Footholds {
+        &self.request.footholds
+    }
+
+    /// The current state, finite, if one was given.
+    pub fn initial_state(&self) -> Option<&Eta> {
+        self.request.initial_state.as_ref()
+    }
+
+    /// The nominal CoM heights over previous, current and next (the robot's `z_c` where
+    /// none were given), within the robot's height limits.
+    pub fn heights(&self) -> [f64; 3] {
+        self.heights
+    }
+
+    /// The request as given.
+    pub fn request(&self) -> &PlanRequest {
+        &self.request
+    }
+}
+
+/// Why a request is not valid for a robot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RequestError {
+    /// A step is beyond the robot's reach.
+    #[error("{0}")]
+    Reach(ReachError),
+    /// A value is out of range (non-finite state, CoM height beyond the limits).
+    #[error("{0}")]
+    Input(InputError),
+}
+
+impl RequestError {
+    /// As an input error naming the request field (`current`, `next`, `initial_state`,
+    /// `com_heights_m`).
+    pub fn into_input(self) -> InputError {
+        match self {
+            RequestError::Reach(e) => InputError::field(e.step.to(), e.reason),
+            RequestError::Input(e) => e,
+        }
+    }
+}

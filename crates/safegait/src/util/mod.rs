@@ -1,0 +1,5 @@
+//! Utilities below every layer of the method: a seeded random number generator and the
+//! run-time choice of vector instructions for the hot loops.
+
+pub mod rng;
+pub mod simd;
