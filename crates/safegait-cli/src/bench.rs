@@ -80,6 +80,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
     let (learn, skill) = bench::bench_learn(&robot, &demos, &LearnConfig::default(), args.learns)?;
+    let skill = std::sync::Arc::new(skill);
     let mut series = Vec::new();
     for task in [Task::Task1, Task::Task2] {
         let requests = bench::replan_requests(&robot, &skill, task, args.replans, 1);

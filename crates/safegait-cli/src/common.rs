@@ -114,3 +114,9 @@ pub fn write_outputs(
     }
     Ok(())
 }
+
+/// An input error about a library field, as the command-line flag that set it.
+pub fn as_flag(mut e: safegait::InputError, flag: &str) -> safegait::InputError {
+    e.field = Some(flag.to_string());
+    e
+}

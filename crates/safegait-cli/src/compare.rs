@@ -7,10 +7,10 @@ use anyhow::Context;
 use clap::Args;
 use safegait::Task;
 use safegait::apps::compare::{CompareConfig, compare};
+use safegait::apps::compare_walks::compare_walks;
+use safegait::apps::compare_walks::{WALK_METHODS, WALK_SCENARIOS};
 use safegait::apps::output::OutputSet;
-use safegait::baselines::compare_walks;
 use safegait::baselines::mpc::RowStrategy;
-use safegait::baselines::walking::{WALK_METHODS, WALK_SCENARIOS};
 use safegait::walk::{Mode, Overrides, Scenario};
 
 #[derive(Args, Debug)]

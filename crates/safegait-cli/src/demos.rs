@@ -1,5 +1,5 @@
 //! `safegait demos`: generate demonstrations by ZMP preview control (Kajita et al. 2003) with
-//! the perturbations of DESIGN.md section 6. With the defaults it regenerates the shipped
+//! the perturbations of docs/method.md section 9. With the defaults it regenerates the shipped
 //! `data/walker2` byte for byte.
 
 use std::path::PathBuf;

@@ -1,4 +1,4 @@
-//! `safegait levers`: the lever study of DESIGN.md section 9 (which departures from the paper
+//! `safegait levers`: the lever study of docs/method.md section 7 (which departures from the paper
 //! are needed to meet every criterion at once).
 
 use clap::Args;

@@ -54,7 +54,7 @@ enum Command {
     Demos(demos::DemosArgs),
     /// Latency of learning and replanning per stage, warm and cold, and how it scales.
     Bench(bench::BenchArgs),
-    /// Measure the levers of DESIGN.md section 9 (every combination, both tasks).
+    /// Measure the levers L1-L4 of docs/method.md section 7 (every combination, both tasks).
     Levers(levers::LeversArgs),
 }
 

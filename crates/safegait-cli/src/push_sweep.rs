@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::Args;
 use safegait::sim::push::PushDirection;
 use safegait::walk::sweep::{DirectionSweep, SweepSettings, default_push_time, sweep_direction};
-use safegait::walk::{Mode, Overrides, Scenario, SkillBank};
+use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario};
 use serde_json::json;
 
 #[derive(Args, Debug)]
@@ -135,7 +135,7 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         max_ns: args.max_impulse,
         tolerance_ns: args.tolerance,
     };
-    let bank = SkillBank::learn(&scenario).context("learning the skill")?;
+    let bank = GeneratorSet::lc_kmp(&scenario).context("learning the skill")?;
     let modes = [Mode::ClosedLoop, Mode::OpenLoop];
     // Rough total for the bar: zero, ~6 doublings and ~7 halvings per sweep.
     let mut progress = Progress {

@@ -4,10 +4,11 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use safegait::apps::compare_walks::walking_generators;
 use safegait::apps::output::OutputSet;
 use safegait::apps::report::walk_plots::walk_plots;
 use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv};
-use safegait::baselines::{BaselineWalking, Method};
+use safegait::baselines::Method;
 use safegait::walk::{Mode, Overrides, Scenario, WalkResult, walk, walk_with};
 
 use crate::EXIT_UNSAFE;
@@ -142,7 +143,10 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         demos: args.demos.clone(),
         formulation: args.formulation.clone(),
     };
-    let method: Method = args.generator.parse()?;
+    let method: Method = args
+        .generator
+        .parse()
+        .map_err(|e| crate::common::as_flag(e, "--generator"))?;
     let scenario = Scenario::resolve(&args.scenario, &overrides)?;
     let mode = if args.open_loop {
         Mode::OpenLoop
@@ -152,8 +156,8 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
     let result = match method {
         Method::LcKmp => walk(&scenario, mode, args.out.is_some())?,
         m => {
-            let generator = BaselineWalking::for_scenario(m, &scenario)?;
-            walk_with(&scenario, &generator, mode, args.out.is_some())?
+            let generators = walking_generators(m, &scenario)?;
+            walk_with(&scenario, &generators, mode, args.out.is_some())?
         }
     };
     let report = json_report(&scenario, &result);

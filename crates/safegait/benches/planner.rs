@@ -39,10 +39,10 @@ fn benches(c: &mut Criterion) {
             .expect("learn")
         })
     });
-    let skill = learn(&robot);
+    let skill = std::sync::Arc::new(learn(&robot));
     for task in [Task::Task1, Task::Task2] {
         let requests = replan_requests(&robot, &skill, task, 64, 7);
-        let mut planner = skill.planner(PlannerSettings::default());
+        let mut planner = skill.planner();
         let mut i = 0;
         c.bench_function(&format!("{} replan, warm", task.name()), |b| {
             b.iter(|| {
@@ -70,7 +70,10 @@ fn benches(c: &mut Criterion) {
         })
     });
     group.finish();
-    let plan = skill.planner(settings).plan(&requests[0]).expect("plan");
+    let plan = skill
+        .planner_with(settings)
+        .plan(&requests[0])
+        .expect("plan");
     let tt = robot.step_time_s;
     c.bench_function("evaluate a plan at 1 kHz over the first step", |b| {
         b.iter(|| {

@@ -18,10 +18,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n = args.first().copied().unwrap_or(200);
     let mut settings = PlannerSettings::default();
     if args.len() >= 5 {
-        settings.coarse_stride = args[1];
-        settings.warm_neighbours = args[2];
-        settings.neighbours_dense = args[3];
-        settings.neighbours_coarse = args[4];
+        settings.search.coarse_stride = args[1];
+        settings.search.warm_neighbours = args[2];
+        settings.search.neighbours_dense = args[3];
+        settings.search.neighbours_coarse = args[4];
     }
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
@@ -33,7 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &Formulation::safegait(),
     )?;
     let requests = bench::replan_requests(&robot, &skill, Task::Task2, n, 1);
-    let mut planner = skill.planner(settings);
+    let mut planner = std::sync::Arc::new(skill).planner_with(settings);
     // `REPEAT=k` replays the requests k times (for time profilers, which cannot leave out
     // the cold plans that make the requests).
     let repeat: usize = std::env::var("REPEAT")
@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// The measured part: one warm planner through every request.
 #[inline(never)]
 fn replay(
-    planner: &mut Planner<'_>,
+    planner: &mut Planner,
     requests: &[PlanRequest],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let mut cols: [Vec<f64>; 11] = Default::default();

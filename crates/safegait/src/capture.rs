@@ -64,7 +64,7 @@ mod tests {
         let lo = (0.18 * (-3.4f64 * t).exp()).max(0.18 * (-5.1f64 * t).exp());
         let hi = (0.30 * (-3.4f64 * t).exp()).min(0.30 * (-5.1f64 * t).exp());
         assert_eq!(s, Interval::new(lo, hi));
-        // r_hi + s_hi = 0.088 m for Walker2 (DESIGN.md section 9).
+        // r_hi + s_hi = 0.088 m for Walker2 (docs/method.md section 3).
         assert!((0.08 + s.max - 0.0884).abs() < 1e-3, "{}", 0.08 + s.max);
     }
 

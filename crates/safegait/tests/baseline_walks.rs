@@ -6,11 +6,14 @@
 //! All tests live in module `baseline_walks` so that `cargo test baseline_walks` selects them.
 
 mod baseline_walks {
+    use safegait::apps::compare_walks::{
+        WALK_METHODS, compare_walks, walk_method, walking_generators,
+    };
     use safegait::baselines::Method;
-    use safegait::baselines::walking::{BaselineWalking, WALK_METHODS, compare_walks, walk_method};
-    use safegait::plan::generator::verify_trajectory;
+    use safegait::baselines::build_baseline;
+    use safegait::plan::verify_trajectory;
     use safegait::sim::fall::HEIGHT_TOLERANCE_M;
-    use safegait::walk::{Mode, Overrides, Scenario, WalkResult, WalkingGenerator};
+    use safegait::walk::{Mode, Overrides, Scenario, WalkResult};
 
     fn builtin(name: &str) -> Scenario {
         Scenario::resolve(name, &Overrides::default()).expect("built-in scenario")
@@ -254,12 +257,12 @@ mod baseline_walks {
             assert_eq!(m.key().parse::<Method>().expect("known name"), m);
         }
         let e = "lqr".parse::<Method>().expect_err("unknown name");
-        assert_eq!(e.field.as_deref(), Some("--generator"));
+        assert_eq!(e.field.as_deref(), Some("generator"));
         assert!(e.to_string().contains("lqr_dcm"), "{e}");
-        // LC-KMP walks through its skill bank, not the baseline adapter.
+        // LC-KMP is learned, not built from the robot alone.
         let sc = builtin("coman-brake");
-        assert!(BaselineWalking::for_scenario(Method::LcKmp, &sc).is_err());
-        let g = BaselineWalking::for_scenario(Method::LqrDcm, &sc).expect("lqr");
+        assert!(build_baseline(Method::LcKmp, &sc.robot).is_err());
+        let g = walking_generators(Method::LqrDcm, &sc).expect("lqr");
         assert_eq!(g.name(), "lqr_dcm");
     }
 }

@@ -12,13 +12,11 @@ mod baselines {
     use safegait::baselines::lqr_dcm::{LqrDcm, riccati};
     use safegait::baselines::mpc::{QpSettings, RowStrategy};
     use safegait::baselines::nmpc::{self, Nmpc};
-    use safegait::baselines::{
-        Generator, Method, MpcWeights, SampledTrajectory, Trajectory, evaluate,
-    };
+    use safegait::baselines::{MpcWeights, SampledTrajectory, evaluate};
     use safegait::constraints::{ConstraintSpec, Constraints};
     use safegait::learn::skill::{Formulation, LearnConfig, Skill};
     use safegait::model::state::Eta;
-    use safegait::plan::PlanRequest;
+    use safegait::plan::{Generator, LcKmp, PlanRequest, Trajectory};
     use safegait::{Robot, Task};
 
     const TASKS: [Task; 2] = [Task::Task1, Task::Task2];
@@ -304,7 +302,7 @@ mod baselines {
                     Err(e) => panic!("{task:?}: {e}"),
                 };
                 let rep = plan.report.clone();
-                let got = evaluate(&robot, &f, &safegait::baselines::PlanTrajectory::new(plan));
+                let got = evaluate(&robot, &f, &plan);
                 let name = &formulation.name;
                 assert!(
                     (got.cop_outside_support_max_m - rep.cop_outside_support_max_m).abs() < 1e-12,
@@ -339,19 +337,19 @@ mod baselines {
             &Formulation::safegait(),
         )
         .expect("learn");
-        let lc = safegait::baselines::LcKmp::new(skill);
+        let lc = LcKmp::new(std::sync::Arc::new(skill));
         for task in TASKS {
             let f = task.footholds(&robot);
             let plan = lc.skill().plan(&PlanRequest::new(f)).expect("plan");
             let want = plan.report.dcm_error_second_step_m;
-            let tr = safegait::baselines::PlanTrajectory::new(plan);
-            let got = evaluate(&robot, &f, &tr).dcm_error_second_step_m;
+            let got = evaluate(&robot, &f, &plan).dcm_error_second_step_m;
             for a in 0..2 {
                 assert!((got.max[a] - want.max[a]).abs() < 1e-12, "{task:?}");
                 assert!((got.mean[a] - want.mean[a]).abs() < 1e-12, "{task:?}");
             }
             let g = lc.plan(&PlanRequest::new(f)).expect("plan");
-            assert_eq!(g.method, Method::LcKmp);
+            assert_eq!(lc.name(), "lc-kmp");
+            assert_eq!(g.footholds, f);
         }
     }
 
@@ -418,11 +416,7 @@ mod baselines {
                 let (ea, eb) = (a.trajectory.eval(t), b.trajectory.eval(t));
                 for i in 0..9 {
                     let s = if i % 3 == 1 { -1.0 } else { 1.0 };
-                    assert!(
-                        (ea[i] - s * eb[i]).abs() < 1e-7,
-                        "{} t={t} i={i}",
-                        g.method()
-                    );
+                    assert!((ea[i] - s * eb[i]).abs() < 1e-7, "{} t={t} i={i}", g.name());
                 }
             }
         }
@@ -443,7 +437,7 @@ mod baselines {
             let p = g.plan(&req).expect("plan");
             let e0 = p.trajectory.eval(0.0);
             for i in 0..6 {
-                assert!((e0[i] - s[i]).abs() < 1e-12, "{} i={i}", g.method());
+                assert!((e0[i] - s[i]).abs() < 1e-12, "{} i={i}", g.name());
             }
         }
         let mut bad = req.clone();
@@ -512,7 +506,8 @@ mod baselines {
                             ..LmpcConfig::vanilla()
                         },
                     )
-                    .and_then(|g| g.plan(&req));
+                    .map_err(|e| e.to_string())
+                    .and_then(|g| g.plan(&req).map_err(|e| e.to_string()));
                     let saf = Lmpc::new(
                         &robot,
                         LmpcConfig {
@@ -520,7 +515,8 @@ mod baselines {
                             ..LmpcConfig::safe()
                         },
                     )
-                    .and_then(|g| g.plan(&req));
+                    .map_err(|e| e.to_string())
+                    .and_then(|g| g.plan(&req).map_err(|e| e.to_string()));
                     let nm = Nmpc::new(
                         &robot,
                         nmpc::NmpcConfig {
@@ -528,7 +524,8 @@ mod baselines {
                             ..Default::default()
                         },
                     )
-                    .and_then(|g| g.plan(&req));
+                    .map_err(|e| e.to_string())
+                    .and_then(|g| g.plan(&req).map_err(|e| e.to_string()));
                     let cell_safe = match &van {
                         Ok(p) => {
                             let e = evaluate(&robot, &f, p.trajectory.as_ref());
@@ -539,7 +536,7 @@ mod baselines {
                         }
                         Err(e) => format!("failed: {e}"),
                     };
-                    let cell_err = |r: &Result<safegait::baselines::GeneratedPlan, _>| match r {
+                    let cell_err = |r: &Result<safegait::plan::Generated, _>| match r {
                         Ok(p) => {
                             let e = evaluate(&robot, &f, p.trajectory.as_ref());
                             let d = e.dcm_error_second_step_m.max;

@@ -7,7 +7,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::LazyLock;
+use std::sync::{Arc, LazyLock};
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -25,15 +25,17 @@ use common::{speed_at_end, violation, worst_between_grid};
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);
 static SET: LazyLock<DemoSet> =
     LazyLock::new(|| default_walker2_set().expect("shipped demonstrations"));
-static SKILL: LazyLock<Skill> = LazyLock::new(|| {
-    Skill::learn(
-        &ROBOT,
-        &SET,
-        &ROBOT,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
+static SKILL: LazyLock<Arc<Skill>> = LazyLock::new(|| {
+    Arc::new(
+        Skill::learn(
+            &ROBOT,
+            &SET,
+            &ROBOT,
+            &LearnConfig::default(),
+            &Formulation::safegait(),
+        )
+        .expect("learn"),
     )
-    .expect("learn")
 });
 
 const WALKER2_TOML: &str = include_str!("../robots/walker2.toml");
@@ -958,7 +960,7 @@ fn a_plan_beyond_tolerance_is_never_returned_as_ok() {
                 ok += 1;
                 assert!(plan.report.verified);
                 let worst = plan
-                    .times
+                    .times()
                     .iter()
                     .map(|&t| violation(r, &plan.footholds, t, &plan.eval(t)))
                     .fold(0.0, f64::max);
@@ -1049,7 +1051,7 @@ struct Tally {
 /// Independent violation at the plan's own 1 ms times (its samples there).
 fn worst_on_grid(plan: &Plan) -> (f64, f64) {
     let mut worst = (0.0, 0.0);
-    for (&t, e) in plan.times.iter().zip(&plan.samples) {
+    for (&t, e) in plan.times().iter().zip(&plan.samples) {
         let v = violation(&ROBOT, &plan.footholds, t, e);
         if v > worst.0 {
             worst = (v, t);
@@ -1061,7 +1063,7 @@ fn worst_on_grid(plan: &Plan) -> (f64, f64) {
 /// Plan `f` and check the result independently; `Ok(true)` for a verified plan that ends at
 /// rest, `Ok(false)` for a typed infeasibility from the certificate, `Err` otherwise.
 fn plan_and_check(
-    planner: &mut safegait::plan::Planner<'_>,
+    planner: &mut safegait::plan::Planner,
     f: Footholds,
     heights: Option<[f64; 3]>,
     between: bool,
@@ -1137,7 +1139,7 @@ fn run_random(
 ) -> (Tally, Vec<String>) {
     let r = &*ROBOT;
     let mut rng = Rng::new(seed);
-    let mut planner = SKILL.planner(PlannerSettings::default());
+    let mut planner = SKILL.planner();
     let mut tally = Tally::default();
     let mut failures = Vec::new();
     for k in 0..n {

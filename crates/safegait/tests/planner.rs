@@ -60,8 +60,8 @@ fn the_paper_tasks_meet_every_criterion_at_once() {
             speed_at_end(&plan)
         );
         // Every row of the plan at its own (dense) times.
-        for (t, e) in plan.times.iter().zip(&plan.samples) {
-            for row in plan.constraints.rows(*t) {
+        for (t, e) in plan.times().iter().zip(&plan.samples) {
+            for row in plan.constraints().rows(*t) {
                 assert!(
                     row.violation(e) <= 1e-9,
                     "{task:?}: {} violated by {}",
@@ -221,7 +221,7 @@ fn the_paper_formulation_holds_its_rows_at_t_n_and_is_flagged_between_them() {
             assert!(report.violation_max_dense > 1e-6);
             for t in skill.grid_times() {
                 let e = plan.eval(*t);
-                for row in plan.constraints.rows(*t) {
+                for row in plan.constraints().rows(*t) {
                     assert!(row.violation(&e) <= 1e-9, "{}", row.label);
                 }
             }

@@ -173,7 +173,7 @@ mod qp {
         Ok(collect(&s, pr))
     }
 
-    fn add_all(s: &mut ActiveSetSolver<'_>, pr: &Problem) {
+    fn add_all(s: &mut ActiveSetSolver<&DenseQp>, pr: &Problem) {
         for i in 0..pr.e.nrows() {
             s.add_equality(&pr.eq_row(i), pr.d[i]);
         }
@@ -182,7 +182,7 @@ mod qp {
         }
     }
 
-    fn collect(s: &ActiveSetSolver<'_>, pr: &Problem) -> GiOut {
+    fn collect(s: &ActiveSetSolver<&DenseQp>, pr: &Problem) -> GiOut {
         let p = pr.e.nrows();
         let m = pr.a.nrows();
         GiOut {

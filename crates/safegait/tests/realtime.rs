@@ -2,7 +2,7 @@
 //! straightforward path (every row at every time, built from the constraint definitions,
 //! solved cold): same trajectory within 1e-6 m and the same active rows (issue 5).
 
-use std::sync::LazyLock;
+use std::sync::{Arc, LazyLock};
 
 mod common;
 
@@ -17,16 +17,18 @@ use safegait::plan::{PlanError, PlanRequest, PlannerSettings};
 use safegait::{Robot, Task};
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);
-static SKILL: LazyLock<Skill> = LazyLock::new(|| {
+static SKILL: LazyLock<Arc<Skill>> = LazyLock::new(|| {
     let set = default_walker2_set().expect("shipped demonstrations");
-    Skill::learn(
-        &ROBOT,
-        &set,
-        &ROBOT,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
+    Arc::new(
+        Skill::learn(
+            &ROBOT,
+            &set,
+            &ROBOT,
+            &LearnConfig::default(),
+            &Formulation::safegait(),
+        )
+        .expect("learn"),
     )
-    .expect("learn")
 });
 
 /// Slack (after the margin) below which a row counts as active, in the row's units. The QP
@@ -60,7 +62,7 @@ fn check(request: &PlanRequest, z_fast: &[f64], solver: Solver) -> Result<f64, S
 fn warm_replans_match_the_straightforward_path() {
     for task in [Task::Task1, Task::Task2] {
         let requests = replan_requests(&ROBOT, &SKILL, task, 12, 7);
-        let mut planner = SKILL.planner(PlannerSettings::default());
+        let mut planner = SKILL.planner();
         for (i, req) in requests.iter().enumerate() {
             let plan = planner.plan(req).expect("replan");
             if let Err(e) = check(req, plan.coefficients(), Solver::ActiveSet) {
@@ -87,7 +89,7 @@ proptest! {
     #[test]
     fn random_footholds_match_the_straightforward_path(f in footholds_strategy()) {
         let req = PlanRequest::new(f);
-        let mut planner = SKILL.planner(PlannerSettings::default());
+        let mut planner = SKILL.planner();
         match planner.plan(&req) {
             Ok(plan) => {
                 let r = check(&req, plan.coefficients(), Solver::ActiveSet);

@@ -11,11 +11,10 @@ mod walk {
     use nalgebra::{Vector2, Vector3};
     use safegait::apps::walk_output::trajectory_csv;
     use safegait::model::state::Eta;
+    use safegait::model::{PlanRequest, Robot};
+    use safegait::plan::{Generated, Generator, GeneratorError, Trajectory};
     use safegait::sim::vhip::{Vhip, VhipInput, VhipState};
-    use safegait::walk::{
-        CycleRequest, Generated, GeneratorError, Mode, Overrides, Scenario, SkillBank, Trajectory,
-        WalkResult, WalkingGenerator, walk, walk_with,
-    };
+    use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario, WalkResult, walk, walk_with};
 
     fn builtin(name: &str) -> Scenario {
         Scenario::resolve(name, &Overrides::default()).expect("built-in scenario")
@@ -252,7 +251,7 @@ mod walk {
             "stairs",
             "[[push]]\ntime_s = 3.15\nvelocity_mps = 1.5\ndirection = \"forward\"\n",
         );
-        let bank = SkillBank::learn(&sc).expect("skills");
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
         for mode in [Mode::ClosedLoop, Mode::OpenLoop] {
             let r = walk_with(&sc, &bank, mode, true).expect("walk");
             let s = &r.summary;
@@ -329,9 +328,9 @@ mod walk {
     #[test]
     fn walks_are_reproducible() {
         let sc = builtin("coman-brake");
-        let bank = SkillBank::learn(&sc).expect("skills");
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
         let a = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
-        let bank2 = SkillBank::learn(&sc).expect("skills");
+        let bank2 = GeneratorSet::lc_kmp(&sc).expect("skills");
         let b = walk_with(&sc, &bank2, Mode::ClosedLoop, true).expect("walk");
         assert_eq!(trajectory_csv(&a), trajectory_csv(&b));
     }
@@ -434,17 +433,17 @@ mod walk {
     }
 
     /// LC-KMP seen only through its trajectory: the runner must verify it itself.
-    struct TrajectoryOnly<'a>(&'a SkillBank);
+    struct TrajectoryOnly(Box<dyn Generator>);
 
-    impl WalkingGenerator for TrajectoryOnly<'_> {
+    impl Generator for TrajectoryOnly {
         fn name(&self) -> &str {
             "lc-kmp-trajectory-only"
         }
-        fn plan(&self, req: &CycleRequest<'_>) -> Result<Generated, GeneratorError> {
+        fn plan(&self, req: &PlanRequest) -> Result<Generated, GeneratorError> {
             let g = self.0.plan(req)?;
             Ok(Generated {
                 outcome: g.outcome,
-                ..Generated::new(g.trajectory)
+                ..Generated::new(g.trajectory, g.footholds)
             })
         }
     }
@@ -452,9 +451,10 @@ mod walk {
     #[test]
     fn another_generator_drives_the_same_walk_and_is_verified_by_the_runner() {
         let sc = builtin("coman-brake");
-        let bank = SkillBank::learn(&sc).expect("skills");
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
         let a = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("lc-kmp");
-        let b = walk_with(&sc, &TrajectoryOnly(&bank), Mode::ClosedLoop, true).expect("other");
+        let other = bank.wrap("lc-kmp-trajectory-only", |g| Box::new(TrajectoryOnly(g)));
+        let b = walk_with(&sc, &other, Mode::ClosedLoop, true).expect("other");
         assert_eq!(a.summary.generator, "lc-kmp");
         assert_eq!(b.summary.generator, "lc-kmp-trajectory-only");
         // The same trajectories give the same simulation, tick for tick.
@@ -463,7 +463,7 @@ mod walk {
         // The runner's own check (rows rebuilt from the robot and footholds, eq. 7 CoP)
         // agrees with the planner's report.
         for (p, q) in a.plans.iter().zip(&b.plans) {
-            assert!(q.lckmp.is_none() && q.desired.is_empty());
+            assert!(q.desired.is_empty());
             assert!(q.report.violation_max_dense <= 1e-4 && q.report.verified);
             assert!(
                 (p.report.cop_outside_support_max_m - q.report.cop_outside_support_max_m).abs()
@@ -474,31 +474,39 @@ mod walk {
 
     /// A generator that ignores the footsteps: the CoM stays over the current foothold.
     #[derive(Debug)]
-    struct Still(Eta);
+    struct Still(Eta, f64);
     impl Trajectory for Still {
+        fn duration(&self) -> f64 {
+            self.1
+        }
         fn eval(&self, _t: f64) -> Eta {
             self.0
         }
     }
-    struct StandStill;
-    impl WalkingGenerator for StandStill {
+    struct StandStill(Robot);
+    impl Generator for StandStill {
         fn name(&self) -> &str {
             "stand-still"
         }
-        fn plan(&self, req: &CycleRequest<'_>) -> Result<Generated, GeneratorError> {
-            let d = req.request.footholds.current;
+        fn plan(&self, req: &PlanRequest) -> Result<Generated, GeneratorError> {
+            let d = req.footholds.current;
             let mut e = Eta::zeros();
             e[0] = d.x;
             e[1] = d.y;
-            e[2] = d.z + req.robot.nominal_com_height_m;
-            Ok(Generated::new(std::sync::Arc::new(Still(e))))
+            e[2] = d.z + self.0.nominal_com_height_m;
+            let still = Still(e, 2.0 * self.0.step_time_s);
+            Ok(Generated::new(std::sync::Arc::new(still), req.footholds))
         }
     }
 
     #[test]
     fn an_unsafe_generator_is_caught_by_the_runners_verification() {
         let sc = parse(BASE).expect("scenario");
-        let r = walk_with(&sc, &StandStill, Mode::ClosedLoop, false).expect("walk");
+        let still = GeneratorSet::build(&sc, "stand-still", |robot| {
+            Ok(Box::new(StandStill(robot.clone())))
+        })
+        .expect("generators");
+        let r = walk_with(&sc, &still, Mode::ClosedLoop, false).expect("walk");
         // Standing over d^i violates the zero-step rows of the 2nd SS (DCM over d^{i+1},
         // eq. 22) by about the step length.
         let worst = r.summary.violation_max_dense;

@@ -6,6 +6,7 @@
 //! replays a fixed, seeded sequence of such requests around a task (see [`replan_requests`]),
 //! so that every run measures the same work.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -164,13 +165,13 @@ pub fn replan_requests(
 
 /// Replay `requests` with one planner (warm) or a fresh planner per request (cold).
 pub fn bench_replans(
-    skill: &Skill,
+    skill: &Arc<Skill>,
     task: Task,
     requests: &[PlanRequest],
     warm: bool,
 ) -> ReplanBench {
-    let mut planner = skill.planner(PlannerSettings::default());
-    planner.warm_start = warm;
+    let mut planner = skill.planner();
+    planner.set_warm_start(warm);
     let mut total = Vec::with_capacity(requests.len());
     let mut stages = Vec::with_capacity(requests.len());
     let mut rows = Vec::new();
@@ -278,9 +279,9 @@ pub struct StraightforwardBench {
 }
 
 /// Compare warm-started fast plans with the straightforward path on `requests`.
-pub fn bench_straightforward(skill: &Skill, requests: &[PlanRequest]) -> StraightforwardBench {
+pub fn bench_straightforward(skill: &Arc<Skill>, requests: &[PlanRequest]) -> StraightforwardBench {
     let settings = PlannerSettings::default();
-    let mut planner = skill.planner(settings.clone());
+    let mut planner = skill.planner_with(settings.clone());
     let mut times = Vec::new();
     let mut max_diff: f64 = 0.0;
     let mut mismatches = 0;
@@ -375,6 +376,7 @@ pub fn bench_scaling(
         };
         let (learn, skill) = bench_learn(robot, &demos, &config, learn_repeats)?;
         let requests = replan_requests(robot, &skill, Task::Task2, replans, 7);
+        let skill = Arc::new(skill);
         let replan = bench_replans(&skill, Task::Task2, &requests, true);
         out.push(ScalingPoint {
             reference_dt_s: dt,

@@ -16,12 +16,12 @@ use crate::baselines::lmpc::{Lmpc, LmpcConfig};
 use crate::baselines::lqr_dcm::LqrDcm;
 use crate::baselines::mpc::{QpSettings, RowStrategy};
 use crate::baselines::nmpc::{Nmpc, NmpcConfig};
-use crate::baselines::trajectory::{PlanTrajectory, Trajectory};
-use crate::baselines::{BaselineError, Generator, Method, SolveStats};
+use crate::baselines::{BaselineError, Method};
 use crate::constraints::Phase;
 use crate::learn::skill::{Formulation, LearnConfig, Skill};
 use crate::model::footholds::{Footholds, Task};
 use crate::model::robot::Robot;
+use crate::plan::{Generator, LcKmp, SolveStats, Trajectory};
 use crate::plan::{PlanError, PlanRequest};
 use plotters::style::RGBColor;
 
@@ -256,22 +256,22 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
 
     // LC-KMP: learned once, like the baselines' footstep-independent precomputation.
     let demos = crate::demos::default_walker2_set()?;
-    let skill = Skill::learn(
+    let skill = Arc::new(Skill::learn(
         &robot,
         &demos,
         &robot,
         &LearnConfig::default(),
         &Formulation::safegait(),
-    )?;
+    )?);
     let lc_kmp_learn_ms = skill.learn_ms();
 
-    let paper_skill = Skill::learn(
+    let paper_skill = Arc::new(Skill::learn(
         &robot,
         &demos,
         &robot,
         &LearnConfig::default(),
         &Formulation::paper(),
-    )?;
+    )?);
     let paper_plan = match paper_skill.plan(&request) {
         Ok(p) => Some(p),
         Err(PlanError::Unsafe { plan, .. }) => Some(*plan),
@@ -281,11 +281,7 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
         time_ms: None,
         verified: p.report.verified,
         violation_max_dense: p.report.violation_max_dense,
-        zero_step_capturable: Some(
-            evaluate(&robot, &footholds, &PlanTrajectory::new(p))
-                .safety
-                .zero_step_capturable,
-        ),
+        zero_step_capturable: Some(evaluate(&robot, &footholds, &p).safety.zero_step_capturable),
     });
 
     let qp = QpSettings {
@@ -319,23 +315,9 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
     for method in Method::ALL {
         let paper = paper_numbers(method, task);
         let first: Result<(Arc<dyn Trajectory>, SolveStats), String> = match method {
-            Method::LcKmp => skill
+            Method::LcKmp => LcKmp::new(Arc::clone(&skill))
                 .plan(&request)
-                .map(|p| {
-                    let stats = SolveStats {
-                        variables: p.report.qp.variables,
-                        candidate_rows: p.report.qp.rows,
-                        rows_in_qp: p.report.qp.rows,
-                        active: p.report.qp.active,
-                        qp_solves: p.report.qp.rounds,
-                        qp_iterations: p.report.qp.iterations,
-                        ..SolveStats::default()
-                    };
-                    (
-                        Arc::new(PlanTrajectory::new(p)) as Arc<dyn Trajectory>,
-                        stats,
-                    )
-                })
+                .map(|g| (g.trajectory, g.stats))
                 .map_err(|e| e.to_string()),
             Method::NmpcSqp => nmpc
                 .solve(&request)

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod compare;
+pub mod compare_walks;
 pub mod output;
 #[cfg(feature = "plots")]
 pub mod report;

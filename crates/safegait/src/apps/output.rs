@@ -22,7 +22,7 @@ pub fn plan_csv(plan: &Plan) -> String {
         s.push_str(c);
     }
     s.push_str(",dcm_x,dcm_y,cop_x,cop_y,phase\n");
-    for (t, e) in plan.times.iter().zip(&plan.samples) {
+    for (t, e) in plan.times().iter().zip(&plan.samples) {
         let _ = write!(s, "{t:.3}");
         for v in e.iter() {
             let _ = write!(s, ",{v:.9}");

@@ -20,7 +20,7 @@
 use crate::constraints::{Family, Row};
 use crate::learn::kmp::{eta_from_basis, row_from_basis};
 use crate::learn::skill::{ConstraintTimes, Skill};
-use crate::plan::{PlanError, PlanRequest, PlannerSettings, prepare};
+use crate::plan::{PlanError, PlanRequest, PlannerSettings, Problem};
 use crate::qp::{ActiveSetSolver, QpError, solve_reference};
 use nalgebra::DMatrix;
 
@@ -59,7 +59,7 @@ pub fn solve(
     solver: Solver,
     active_tol: f64,
 ) -> Result<Solution, PlanError> {
-    let prepared = prepare(skill, request, false)?;
+    let prepared = Problem::new(skill, request, false)?;
     let mut f = Vec::new();
     skill.linear_term(&prepared.desired_mu, &mut f);
     let dense = skill.formulation.constraint_times == ConstraintTimes::Dense;
@@ -127,7 +127,7 @@ pub fn active_labels(
     z: &[f64],
     tol: f64,
 ) -> Result<Vec<String>, PlanError> {
-    let prepared = prepare(skill, request, false)?;
+    let prepared = Problem::new(skill, request, false)?;
     let dense = skill.formulation.constraint_times == ConstraintTimes::Dense;
     let times = if dense {
         skill.dense_times()

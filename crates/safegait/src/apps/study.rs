@@ -1,4 +1,4 @@
-//! The lever study of DESIGN.md section 9: which departures from the paper as written are
+//! The lever study of docs/method.md section 7: which departures from the paper as written are
 //! needed to meet every criterion of section 8 at once.
 //!
 //! Four levers, each on or off (the paper's formulation is all off):
@@ -95,7 +95,7 @@ impl Levers {
     }
 }
 
-/// Pass/fail of the criteria of DESIGN.md section 8 / the core issue.
+/// Pass/fail of the criteria of docs/method.md section 11.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Criteria {
     /// Desired points met within 3 mm.

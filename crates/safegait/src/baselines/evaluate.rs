@@ -1,4 +1,4 @@
-//! One judge for every method (DESIGN.md section 8, Tables III-V).
+//! One judge for every method (docs/method.md section 11, Tables III-V).
 //!
 //! - **Safety** (Table V, Fig. 11): zero-step capturability at the second step — over the
 //!   second single support `(T + T_d/2, 2T]` the true DCM `xi = c + dc / omega` with omega of
@@ -12,13 +12,13 @@
 use nalgebra::Vector2;
 use serde::Serialize;
 
-use super::trajectory::Trajectory;
 use crate::constraints::{ConstraintSpec, Constraints, Family, Phase, dcm};
 use crate::learn::skill::time_grid;
 use crate::model::footholds::Footholds;
 use crate::model::robot::Robot;
 use crate::model::state::Eta;
-use crate::plan::DcmErrors;
+use crate::model::vhip;
+use crate::plan::{DcmErrors, Trajectory};
 
 /// Spacing of the evaluation grid (s): the planner's dense verification grid.
 pub const DENSE_DT_S: f64 = 0.001;
@@ -71,8 +71,7 @@ pub struct Evaluation {
 
 /// The true DCM `[x, y]` (eq. 9 with omega of eq. 8) of a state at time `t`.
 pub fn true_dcm(cons: &Constraints, t: f64, eta: &Eta) -> [f64; 2] {
-    let w = cons.true_omega(t, eta);
-    [eta[0] + eta[3] / w, eta[1] + eta[4] / w]
+    crate::model::vhip::dcm(eta, cons.true_omega(t, eta))
 }
 
 /// The evaluation grid `[0, 2T]` at 1 ms (the planner's dense grid).
@@ -102,8 +101,8 @@ pub fn evaluate(robot: &Robot, footholds: &Footholds, traj: &dyn Trajectory) -> 
         let w = cons.true_omega(t, &e);
         omega_min = omega_min.min(nan_inf(w));
         omega_max = omega_max.max(nan_inf(w));
-        let xi = [e[0] + e[3] / w, e[1] + e[4] / w];
-        let cop = Vector2::new(e[0] - e[6] / (w * w), e[1] - e[7] / (w * w));
+        let xi = vhip::dcm(&e, w);
+        let cop = Vector2::from(vhip::cop(&e, w));
         cop_out = cop_out.max(nan_inf(cons.support_polygon(t).distance_outside(cop)));
         if t >= tt - 1e-9 {
             for a in 0..2 {

@@ -43,10 +43,11 @@ use super::mpc::{
     Horizon, MpcWeights, Prediction, QpSettings, QpSolution, RowSet, TrackingCost, qp_kkt, solve_qp,
 };
 use super::trajectory::PiecewiseJerk;
-use super::{BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats};
+use super::{BaselineError, Method, Prepared};
 use crate::constraints::{ConstraintSpec, Constraints, OneStepTiming, PhaseTimes};
 use crate::model::robot::{Interval, Robot};
 use crate::plan::PlanRequest;
+use crate::plan::{Generated, Generator, GeneratorError, SolveStats};
 use crate::qp::KktResiduals;
 
 /// Settings of the linear MPC.
@@ -285,12 +286,12 @@ pub fn zeta_bounds(robot: &Robot) -> Interval {
 }
 
 impl Generator for Lmpc {
-    fn method(&self) -> Method {
-        Lmpc::method(self)
+    fn name(&self) -> &str {
+        Lmpc::method(self).key()
     }
 
-    fn plan(&self, request: &PlanRequest) -> Result<GeneratedPlan, BaselineError> {
-        let s = self.solve(request)?;
+    fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError> {
+        let s = self.solve(request).map_err(|e| e.into_generator())?;
         let stats = SolveStats {
             variables: self.pred.nu(),
             candidate_rows: s.rows.len(),
@@ -301,11 +302,9 @@ impl Generator for Lmpc {
             qp_iterations: s.qp.iterations,
             ..SolveStats::default()
         };
-        Ok(GeneratedPlan {
-            method: Lmpc::method(self),
-            footholds: request.footholds,
-            trajectory: Arc::new(s.trajectory),
+        Ok(Generated {
             stats,
+            ..Generated::new(Arc::new(s.trajectory), request.footholds)
         })
     }
 }

@@ -46,14 +46,12 @@ use std::sync::Arc;
 use serde::Serialize;
 
 use super::trajectory::SampledTrajectory;
-use super::{
-    BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats, mix, support_weights,
-};
-use crate::constraints::{ConstraintSpec, Constraints, PhaseTimes};
+use super::{BaselineError, Method, Prepared};
+use crate::constraints::{ConstraintSpec, Constraints, PhaseTimes, weighted};
 use crate::model::InputError;
 use crate::model::robot::Robot;
 use crate::model::state::Eta;
-use crate::plan::PlanRequest;
+use crate::plan::{Generated, Generator, GeneratorError, PlanRequest, SolveStats};
 
 /// Settings of the LQR-DCM generator.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -262,8 +260,8 @@ impl LqrDcm {
         let fx = [f.previous.x, f.current.x, f.next.x];
         let fy = [f.previous.y, f.current.y, f.next.y];
         let r_ref = |t: f64| {
-            let w = support_weights(&phases, t);
-            [mix(w, fx), mix(w, fy)]
+            let w = phases.support_weights(t);
+            [weighted(w, fx), weighted(w, fy)]
         };
         let w0sq = |t: f64| {
             let z = heights.eval(t);
@@ -330,7 +328,7 @@ impl LqrDcm {
         let b: Vec<f64> = a.iter().map(|a| 1.0 - a).collect();
         let (p, kg) = riccati(&a, &b, self.config.q, self.config.r, self.config.q_terminal);
         let s0 = task.initial;
-        let xi0 = [s0[0] + s0[3] / omega[0], s0[1] + s0[4] / omega[0]];
+        let xi0 = crate::model::vhip::dcm(&s0, omega[0]);
         let mut errors = vec![[xi0[0] - xi_ref[0][0], xi0[1] - xi_ref[0][1]]];
         let mut inputs = Vec::with_capacity(n_stages);
         for k in 0..n_stages {
@@ -405,21 +403,19 @@ impl LqrDcm {
 }
 
 impl Generator for LqrDcm {
-    fn method(&self) -> Method {
-        Method::LqrDcm
+    fn name(&self) -> &str {
+        Method::LqrDcm.key()
     }
 
-    fn plan(&self, request: &PlanRequest) -> Result<GeneratedPlan, BaselineError> {
-        let s = self.solve(request)?;
+    fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError> {
+        let s = self.solve(request).map_err(|e| e.into_generator())?;
         let stats = SolveStats {
             variables: 2 * s.inputs.len(),
             ..SolveStats::default()
         };
-        Ok(GeneratedPlan {
-            method: Method::LqrDcm,
-            footholds: request.footholds,
-            trajectory: Arc::new(s.trajectory),
+        Ok(Generated {
             stats,
+            ..Generated::new(Arc::new(s.trajectory), request.footholds)
         })
     }
 }

@@ -7,28 +7,27 @@
 //! | `lmpc_safe`    | the same with passive safety, Pajon & Wieber 2019 (ref. [9])    | [`lmpc`] |
 //! | `nmpc_sqp`     | NMPC with the nonlinear CoP of the variable-height model, solved by SQP, Ding et al. 2019 (ref. [44]), with the terminal conditions (36), (41), (44) | [`nmpc`] |
 //! | `lqr_dcm`      | time-varying DCM with an LQR on the DCM error, Hopkins, Hong & Leonessa 2014 (ref. [30]) | [`lqr_dcm`] |
-//! | `lc_kmp`       | the project's planner ([`crate::plan`])                      | [`LcKmp`] |
+//! | `lc_kmp`       | the project's planner ([`crate::plan`])                      | [`LcKmp`](crate::plan::LcKmp) |
 //!
-//! # The walker-facing interface
+//! # One interface
 //!
-//! Every generator implements [`Generator`]: given a [`PlanRequest`] (the three footholds,
-//! the support side, optionally the robot's current state and per-foothold CoM heights) it
-//! returns a [`GeneratedPlan`] whose [`Trajectory`] can be evaluated at any `t in [0, 2T]`
-//! (the full 9-D state `eta(t)`, world frame). This is the same request type the LC-KMP
-//! planner takes, so a receding-horizon walker drives any method the same way: at the start
-//! of each step it builds the request from the measured state and the next three footholds,
-//! calls [`Generator::plan`], and samples [`Trajectory::eval`] until the next step starts.
-//! Generators hold only footstep-independent precomputation (condensed prediction matrices,
-//! Hessian factorisations) and are `Send + Sync`, so one instance serves a whole walk.
+//! Every baseline implements the planner layer's [`Generator`] (as LC-KMP does,
+//! [`LcKmp`](crate::plan::LcKmp)): given a [`PlanRequest`] (the three footholds, the support
+//! side, optionally the robot's current state and per-foothold CoM heights) it returns a
+//! [`Generated`](crate::plan::Generated) whose [`Trajectory`](crate::plan::Trajectory) can
+//! be evaluated at any `t in [0, 2T]` (the full 9-D state `eta(t)`, world frame). A
+//! receding-horizon walker drives any method the same way ([`crate::walk::GeneratorSet`]).
+//! Generators hold only footstep-independent precomputation (condensed prediction
+//! matrices, Hessian factorisations) and are `Send + Sync`, so one instance serves a whole
+//! walk. Each also has an inherent `solve` with its method's own solution (iterates,
+//! multipliers, KKT residuals).
 //!
 //! # Judging
 //!
 //! [`evaluate`] applies the same checks to every method's trajectory: zero-step
 //! capturability over the second single support (the true DCM, with omega of eq. 8, inside
-//! the zero-step region of eq. 22) and the DCM errors of Tables III/IV. [`compare`] runs
-//! everything for a task, times it and writes the tables and figures. [`walking`] puts any
-//! [`Generator`] behind the walk's [`WalkingGenerator`](crate::walk::WalkingGenerator) and
-//! runs the brake and robust tasks of Section VII-E2 (Fig. 16) in the simulation.
+//! the zero-step region of eq. 22) and the DCM errors of Tables III/IV. The comparison
+//! itself (tables, figures, the paper's claims) is an application: `crate::apps::compare`.
 
 pub mod evaluate;
 pub mod lmpc;
@@ -36,20 +35,18 @@ pub mod lqr_dcm;
 pub mod mpc;
 pub mod nmpc;
 pub mod trajectory;
-pub mod walking;
 
 use std::fmt;
-use std::sync::Arc;
+use std::str::FromStr;
 
 use serde::Serialize;
 
-use crate::learn::skill::Skill;
 use crate::model::InputError;
 use crate::model::footholds::Footholds;
 use crate::model::robot::Robot;
 use crate::model::state::Eta;
 use crate::plan::desired::desired_points_with_heights;
-use crate::plan::{PlanError, PlanRequest};
+use crate::plan::{Generator, GeneratorError, PlanError, PlanRequest};
 use crate::qp::QpError;
 
 pub use evaluate::{Evaluation, Safety, evaluate};
@@ -57,8 +54,7 @@ pub use lmpc::{Lmpc, LmpcConfig};
 pub use lqr_dcm::{LqrDcm, LqrDcmConfig};
 pub use mpc::{Horizon, MpcWeights};
 pub use nmpc::{Nmpc, NmpcConfig};
-pub use trajectory::{PiecewiseJerk, PlanTrajectory, SampledTrajectory, Trajectory};
-pub use walking::{BaselineWalking, WalkComparison, compare_walks};
+pub use trajectory::{PiecewiseJerk, SampledTrajectory};
 
 /// The methods of the comparison, named as in `safegait compare --json`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -164,6 +160,9 @@ pub enum BaselineError {
     /// The LC-KMP planner failed.
     #[error("lc_kmp: {0}")]
     Plan(#[from] PlanError),
+    /// A generator failed.
+    #[error("{0}")]
+    Generator(#[from] GeneratorError),
     /// Drawing a figure failed.
     #[error("plot: {0}")]
     Plot(String),
@@ -172,95 +171,27 @@ pub enum BaselineError {
     Learn(#[from] crate::learn::LearnError),
 }
 
-/// Counters of one solve (what the method spent its time on).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct SolveStats {
-    /// Decision variables.
-    pub variables: usize,
-    /// Inequality rows of the (last) QP, including those never added lazily.
-    pub candidate_rows: usize,
-    /// Inequality rows that entered the (last) QP.
-    pub rows_in_qp: usize,
-    /// Equality rows.
-    pub equalities: usize,
-    /// Rows active at the solution.
-    pub active: usize,
-    /// QPs solved (1 for the linear MPCs, one per SQP iteration).
-    pub qp_solves: usize,
-    /// Goldfarb-Idnani iterations, summed over all QPs.
-    pub qp_iterations: usize,
-    /// SQP iterations (NMPC only).
-    pub sqp_iterations: Option<usize>,
-    /// Largest KKT residual of the final QP (NMPC only).
-    pub kkt_final_qp: Option<f64>,
-    /// Largest KKT residual of the nonlinear problem at the solution (NMPC only).
-    pub kkt_nonlinear: Option<f64>,
-}
-
-/// What a generator returns: a trajectory over `[0, 2T]` and how it was obtained.
-#[derive(Debug, Clone)]
-pub struct GeneratedPlan {
-    /// The method.
-    pub method: Method,
-    /// The footholds planned on (world frame).
-    pub footholds: Footholds,
-    /// The CoM trajectory (world frame), evaluable at any `t in [0, 2T]`.
-    pub trajectory: Arc<dyn Trajectory>,
-    /// Solver counters.
-    pub stats: SolveStats,
-}
-
-/// A walking generator: footholds and current state in, a two-step CoM trajectory out.
-pub trait Generator: Send + Sync {
-    /// Which method this is.
-    fn method(&self) -> Method;
-
-    /// Plan two steps for `request` (world frame). `request.initial_state` is the robot's
-    /// current state; without it the plan starts from the first desired point of Section
-    /// VI (eqs. 35-43), the state LC-KMP starts from.
-    fn plan(&self, request: &PlanRequest) -> Result<GeneratedPlan, BaselineError>;
-}
-
-/// LC-KMP behind the [`Generator`] interface (the project's planner, unchanged).
-#[derive(Debug)]
-pub struct LcKmp {
-    skill: Skill,
-}
-
-impl LcKmp {
-    /// Wrap a learned skill.
-    pub fn new(skill: Skill) -> Self {
-        LcKmp { skill }
+impl BaselineError {
+    /// As the error of a [`Generator`]: the method and the message.
+    pub fn into_generator(self) -> GeneratorError {
+        match self {
+            BaselineError::Plan(e) => GeneratorError::Plan(e),
+            BaselineError::Generator(e) => e,
+            other => GeneratorError::Other {
+                generator: other.method_key().to_string(),
+                message: other.to_string(),
+            },
+        }
     }
 
-    /// The skill.
-    pub fn skill(&self) -> &Skill {
-        &self.skill
-    }
-}
-
-impl Generator for LcKmp {
-    fn method(&self) -> Method {
-        Method::LcKmp
-    }
-
-    fn plan(&self, request: &PlanRequest) -> Result<GeneratedPlan, BaselineError> {
-        let plan = self.skill.plan(request)?;
-        let stats = SolveStats {
-            variables: plan.report.qp.variables,
-            candidate_rows: plan.report.qp.rows,
-            rows_in_qp: plan.report.qp.rows,
-            active: plan.report.qp.active,
-            qp_solves: plan.report.qp.rounds,
-            qp_iterations: plan.report.qp.iterations,
-            ..SolveStats::default()
-        };
-        Ok(GeneratedPlan {
-            method: Method::LcKmp,
-            footholds: plan.footholds,
-            trajectory: Arc::new(PlanTrajectory::new(plan)),
-            stats,
-        })
+    /// The key of the method the error belongs to (`lc_kmp` where none is named).
+    fn method_key(&self) -> &'static str {
+        match self {
+            BaselineError::Qp { method, .. }
+            | BaselineError::NotConverged { method, .. }
+            | BaselineError::NonFinite { method, .. } => method.key(),
+            _ => Method::LcKmp.key(),
+        }
     }
 }
 
@@ -282,11 +213,11 @@ pub struct Prepared {
 impl Prepared {
     /// Validate a request the way the LC-KMP planner does and derive the initial state.
     pub fn from_request(robot: &Robot, request: &PlanRequest) -> Result<Prepared, InputError> {
-        let footholds = request.footholds;
-        footholds.check_reachable(robot)?;
-        let heights = request.checked_heights(robot)?;
+        let valid = request.validate(robot).map_err(|e| e.into_input())?;
+        let footholds = *valid.footholds();
+        let heights = valid.heights();
         let desired =
-            desired_points_with_heights(robot, &footholds, heights, request.initial_state.as_ref());
+            desired_points_with_heights(robot, &footholds, heights, valid.initial_state());
         Ok(Prepared {
             footholds,
             heights,
@@ -296,52 +227,37 @@ impl Prepared {
     }
 }
 
-/// Weights of the three footholds `[previous, current, next]` in the support at time `t`:
-/// the support foot in single support; in double support the weight moves linearly from one
-/// foot to the other across the phase (the 1st DS is the second half of the transfer from
-/// `previous` to `current`). This is the interpolation of
-/// [`Constraints::support_height`](crate::constraints::Constraints::support_height), which
-/// the true omega of eq. (8) uses; the baselines use it for their CoP/CMP and height
-/// references so that those agree with how every method is judged.
-pub(crate) fn support_weights(phases: &crate::constraints::PhaseTimes, t: f64) -> [f64; 3] {
-    use crate::constraints::Phase;
-    let phase = phases.phase_at(t);
-    let span = phases.span(phase);
-    let s = ((t - span.min) / span.width().max(1e-12)).clamp(0.0, 1.0);
-    match phase {
-        Phase::Ss1 => [0.0, 1.0, 0.0],
-        Phase::Ss2 => [0.0, 0.0, 1.0],
-        Phase::Ds1 => {
-            let w = 0.5 + 0.5 * s;
-            [1.0 - w, w, 0.0]
-        }
-        Phase::Ds2 => [0.0, 1.0 - s, s],
+impl FromStr for Method {
+    type Err = InputError;
+
+    /// The JSON keys: `lc_kmp`, `vanilla_lmpc`, `lmpc_safe`, `nmpc_sqp`, `lqr_dcm`.
+    fn from_str(s: &str) -> Result<Method, InputError> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.key() == s)
+            .ok_or_else(|| {
+                InputError::field(
+                    "generator",
+                    format!(
+                        "unknown generator {s:?}; expected one of lc_kmp, lqr_dcm, nmpc_sqp, vanilla_lmpc, lmpc_safe"
+                    ),
+                )
+            })
     }
 }
 
-/// `sum_j w_j v_j` over the three footholds.
-pub(crate) fn mix(w: [f64; 3], v: [f64; 3]) -> f64 {
-    w[0] * v[0] + w[1] * v[1] + w[2] * v[2]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::constraints::{ConstraintSpec, Constraints, PhaseTimes};
-    use crate::model::footholds::Task;
-
-    #[test]
-    fn support_weights_reproduce_the_support_height_of_eq_8() {
-        let robot = Robot::walker2();
-        let f = Task::Task2.footholds(&robot);
-        let cons = Constraints::new(&robot, &f, ConstraintSpec::paper());
-        let phases = PhaseTimes::of(&robot);
-        for k in 0..=1400 {
-            let t = k as f64 * 0.001;
-            let w = support_weights(&phases, t);
-            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
-            let z = mix(w, [f.previous.z, f.current.z, f.next.z]);
-            assert!((z - cons.support_height(t)).abs() < 1e-15, "t={t}");
+/// Build a baseline for `robot` with its standard settings (the ones of `safegait compare`).
+pub fn build_baseline(method: Method, robot: &Robot) -> Result<Box<dyn Generator>, BaselineError> {
+    Ok(match method {
+        Method::LqrDcm => Box::new(LqrDcm::standard(robot)?),
+        Method::NmpcSqp => Box::new(Nmpc::new(robot, NmpcConfig::default())?),
+        Method::VanillaLmpc => Box::new(Lmpc::new(robot, LmpcConfig::vanilla())?),
+        Method::LmpcSafe => Box::new(Lmpc::new(robot, LmpcConfig::safe())?),
+        Method::LcKmp => {
+            return Err(InputError::new(
+                "LC-KMP is learned, not built: use a skill (`plan::LcKmp`, `walk::GeneratorSet::lc_kmp`)",
+            )
+            .into());
         }
-    }
+    })
 }

@@ -34,7 +34,8 @@
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::{Prepared, mix, support_weights};
+use super::Prepared;
+use crate::constraints::weighted;
 use crate::constraints::{PhaseTimes, Row};
 use crate::model::InputError;
 use crate::model::robot::{Interval, Robot};
@@ -406,7 +407,7 @@ pub fn solve_qp(
     let mut map: Vec<Option<usize>> = vec![None; eq.len()];
     let mut added = vec![false; ineq.len()];
     let add = |i: usize,
-               solver: &mut ActiveSetSolver,
+               solver: &mut ActiveSetSolver<&DenseQp>,
                map: &mut Vec<Option<usize>>,
                added: &mut Vec<bool>| {
         let (a, b) = ineq.row(i);
@@ -654,14 +655,14 @@ impl References {
     /// CoP reference: the foothold of the support foot, moving linearly between the feet in
     /// double support (the CoP the paper's LIP heuristic assumes, Fig. 4).
     pub fn cop(&self, t: f64) -> [f64; 2] {
-        let w = support_weights(&self.phases, t);
-        [mix(w, self.foot_xy[0]), mix(w, self.foot_xy[1])]
+        let w = self.phases.support_weights(t);
+        [weighted(w, self.foot_xy[0]), weighted(w, self.foot_xy[1])]
     }
 
     /// CoM height reference: nominal height above the support, interpolated in double
     /// support (humoto `TaskCoMHeight`: step height + reference height).
     pub fn height(&self, t: f64) -> f64 {
-        mix(support_weights(&self.phases, t), self.foot_height)
+        weighted(self.phases.support_weights(t), self.foot_height)
     }
 }
 

@@ -40,11 +40,12 @@ use super::mpc::{
     Horizon, MpcWeights, Prediction, QpSettings, QpSolution, RowSet, TrackingCost, qp_kkt, solve_qp,
 };
 use super::trajectory::PiecewiseJerk;
-use super::{BaselineError, GeneratedPlan, Generator, Method, Prepared, SolveStats};
+use super::{BaselineError, Method, Prepared};
 use crate::constraints::{ConstraintSpec, Constraints, OneStepTiming, PhaseTimes};
 use crate::model::robot::Robot;
 use crate::model::state::Eta;
 use crate::plan::PlanRequest;
+use crate::plan::{Generated, Generator, GeneratorError, SolveStats};
 use crate::qp::{KktResiduals, kkt_residuals};
 
 /// Settings of the NMPC.
@@ -424,12 +425,12 @@ impl Nmpc {
 }
 
 impl Generator for Nmpc {
-    fn method(&self) -> Method {
-        Method::NmpcSqp
+    fn name(&self) -> &str {
+        Method::NmpcSqp.key()
     }
 
-    fn plan(&self, request: &PlanRequest) -> Result<GeneratedPlan, BaselineError> {
-        let s = self.solve(request)?;
+    fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError> {
+        let s = self.solve(request).map_err(|e| e.into_generator())?;
         let stats = SolveStats {
             variables: self.pred.nu(),
             candidate_rows: s.last_rows.len(),
@@ -441,11 +442,9 @@ impl Generator for Nmpc {
             sqp_iterations: Some(s.iterations),
             ..SolveStats::default()
         };
-        Ok(GeneratedPlan {
-            method: Method::NmpcSqp,
-            footholds: request.footholds,
-            trajectory: Arc::new(s.trajectory),
+        Ok(Generated {
             stats,
+            ..Generated::new(Arc::new(s.trajectory), request.footholds)
         })
     }
 }

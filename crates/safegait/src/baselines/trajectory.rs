@@ -1,18 +1,8 @@
-//! Trajectories every method returns: the 9-D CoM state `eta(t)` (world frame) at any time
+//! The baselines' trajectories: the 9-D CoM state `eta(t)` (world frame) at any time
 //! of the plan.
 
-use std::fmt;
-
 use crate::model::state::Eta;
-use crate::plan::Plan;
-
-/// A CoM trajectory over `[0, duration]`, evaluable at any time (clamped to the interval).
-pub trait Trajectory: fmt::Debug + Send + Sync {
-    /// Length of the trajectory (s); `2T` for a two-step plan.
-    fn duration(&self) -> f64;
-    /// `eta(t) = [c, dc, ddc]` (world frame; `t` is clamped to `[0, duration]`).
-    fn eval(&self, t: f64) -> Eta;
-}
+use crate::plan::Trajectory;
 
 /// The exact trajectory of the jerk-controlled triple integrator of the MPC baselines
 /// (Brasseur et al. 2015, Section III): piecewise-constant jerk on a uniform grid, so the
@@ -148,34 +138,6 @@ impl Trajectory for SampledTrajectory {
             e[6 + a] = (1.0 - s) * e0[6 + a] + s * e1[6 + a];
         }
         e
-    }
-}
-
-/// An LC-KMP [`Plan`] as a [`Trajectory`].
-#[derive(Debug, Clone)]
-pub struct PlanTrajectory {
-    plan: Plan,
-}
-
-impl PlanTrajectory {
-    /// Wrap a plan.
-    pub fn new(plan: Plan) -> Self {
-        PlanTrajectory { plan }
-    }
-
-    /// The plan (with its report).
-    pub fn plan(&self) -> &Plan {
-        &self.plan
-    }
-}
-
-impl Trajectory for PlanTrajectory {
-    fn duration(&self) -> f64 {
-        self.plan.duration()
-    }
-
-    fn eval(&self, t: f64) -> Eta {
-        self.plan.eval(t)
     }
 }
 

@@ -1,4 +1,4 @@
-//! CoP rows (lever L2 of DESIGN.md section 9; not in the paper, whose Remark 2 concedes the
+//! CoP rows (lever L2 of docs/method.md section 7; not in the paper, whose Remark 2 concedes the
 //! plan need not be VHIP-consistent): the CoP of eq. (7), `p = c - ddc / omega^2`, inside
 //! the support region of the phase for **both** omega extremes. `p` is affine in
 //! `1/omega^2`, and (24) keeps the true omega of eq. (8) inside `[omega_lo, omega_hi]`, so the

@@ -30,7 +30,7 @@ pub fn first_step_offsets(c: &Constraints, t: f64) -> [Interval; 2] {
 }
 
 /// The offsets of the 2nd DS (eq. 21): the paper's `T` in every formulation — the swing
-/// foot is down, so the region must not grow to the whole step range (README "Method notes").
+/// foot is down, so the region must not grow to the whole step range (docs/method.md section 7, lever L1).
 pub fn second_ds_offsets(c: &Constraints) -> [Interval; 2] {
     let (n, tt) = (c.spec.capture_steps, c.phases.step_time);
     [

@@ -26,7 +26,7 @@ use crate::model::{Eta, Footholds, Robot};
 /// is refused as not capturable (round-off in a state copied from a previous plan).
 pub const STATE_TOL: f64 = 1e-9;
 
-/// Which of the plan's two steps an infeasibility belongs to (DESIGN.md section 2).
+/// Which of the plan's two steps an infeasibility belongs to (docs/method.md section 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Step {

@@ -4,7 +4,7 @@ use nalgebra::{Vector2, Vector3};
 
 use crate::model::robot::Interval;
 
-/// A foothold with its sole rectangle (`r_lo <= p - d <= r_hi`, DESIGN.md section 1).
+/// A foothold with its sole rectangle (`r_lo <= p - d <= r_hi`, docs/method.md section 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Foot {
     /// Centre of the sole `d` (m).

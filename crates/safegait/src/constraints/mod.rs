@@ -6,7 +6,7 @@
 //! - [`vertical`]: height (23) and omega viability (24), per foot in contact;
 //! - [`friction`]: eq. (25);
 //! - [`cop`]: the CoP of eq. (7) inside the support region for both omega extremes (not in
-//!   the paper; see the README's method notes and DESIGN.md section 9, lever L2).
+//!   the paper; see docs/method.md section 7, lever L2).
 //!
 //! A [`Constraints`] value holds everything a plan's rows depend on (robot bounds, the three
 //! footholds, the phase times and the options), and produces the rows at any time `t`.
@@ -45,6 +45,20 @@ pub enum Family {
 }
 
 impl Family {
+    /// Every family, in the order of [`Family::index`].
+    pub const ALL: [Family; 5] = [
+        Family::Dcm,
+        Family::Cop,
+        Family::Vertical,
+        Family::Omega,
+        Family::Friction,
+    ];
+
+    /// Index 0..5 in [`Family::ALL`] (per-family tables).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
@@ -270,7 +284,7 @@ pub enum OneStepTiming {
     StepDuration,
     /// The exact one-step region of Koolen et al. with the time left until the swing foot
     /// touches down, `e^{-omega max(t_td - t, 0)}`, `t_td = T - T_d/2`, before touchdown
-    /// (DESIGN.md section 9, lever L1).
+    /// (docs/method.md section 7, lever L1).
     TimeToTouchdown,
 }
 
@@ -308,7 +322,7 @@ impl ConstraintSpec {
         }
     }
 
-    /// The project's default (README "Method notes"): time-to-touchdown one-step region and
+    /// The project's default (docs/method.md section 7): time-to-touchdown one-step region and
     /// CoP rows added.
     pub fn safegait() -> Self {
         ConstraintSpec {
@@ -317,6 +331,11 @@ impl ConstraintSpec {
             ..Self::paper()
         }
     }
+}
+
+/// The times of the four desired points of Section VI, `{0, T/2, T, 2T}`.
+pub fn desired_times(step_time: f64) -> [f64; 4] {
+    [0.0, step_time / 2.0, step_time, 2.0 * step_time]
 }
 
 /// Phase boundaries of eq. (18).
@@ -364,6 +383,27 @@ impl PhaseTimes {
         2.0 * self.step_time
     }
 
+    /// Weights of the three footholds `[previous, current, next]` in the support at time
+    /// `t`: the support foot in single support; in double support the weight moves linearly
+    /// from one foot to the other across the phase (the 1st DS is the second half of the
+    /// transfer from `previous` to `current`). The true omega of eq. (8) uses it for the
+    /// support height; the baselines for their CoP/CMP and height references, so that those
+    /// agree with how every method is judged.
+    pub fn support_weights(&self, t: f64) -> [f64; 3] {
+        let phase = self.phase_at(t);
+        let span = self.span(phase);
+        let s = ((t - span.min) / span.width().max(1e-12)).clamp(0.0, 1.0);
+        match phase {
+            Phase::Ss1 => [0.0, 1.0, 0.0],
+            Phase::Ss2 => [0.0, 0.0, 1.0],
+            Phase::Ds1 => {
+                let w = 0.5 + 0.5 * s;
+                [1.0 - w, w, 0.0]
+            }
+            Phase::Ds2 => [0.0, 1.0 - s, s],
+        }
+    }
+
     /// `[start, end]` of a phase.
     pub fn span(&self, phase: Phase) -> Interval {
         let (tt, td) = (self.step_time, self.ds_time);
@@ -374,6 +414,11 @@ impl PhaseTimes {
             Phase::Ss2 => Interval::new(tt + td / 2.0, 2.0 * tt),
         }
     }
+}
+
+/// `sum_j w_j v_j` over the three footholds (weights of [`PhaseTimes::support_weights`]).
+pub fn weighted(w: [f64; 3], v: [f64; 3]) -> f64 {
+    w[0] * v[0] + w[1] * v[1] + w[2] * v[2]
 }
 
 /// Everything the rows of one plan depend on.
@@ -464,37 +509,24 @@ impl Constraints {
 
     /// Height of the ground under the CoM used for the true omega (eq. 8) at time t: the
     /// support foot in single support; in double support the weight moves from one foot to
-    /// the other, so the height is interpolated linearly across the phase (README "Method
-    /// notes"). Any convex combination keeps the safety argument, because (23)-(24) hold
-    /// for both feet.
+    /// the other, so the height is interpolated linearly across the phase
+    /// ([`PhaseTimes::support_weights`], docs/method.md section 4). Any convex combination
+    /// keeps the safety argument, because (23)-(24) hold for both feet.
     pub fn support_height(&self, t: f64) -> f64 {
-        let phase = self.phases.phase_at(t);
-        let span = self.phases.span(phase);
-        match phase {
-            Phase::Ss1 => self.current.center.z,
-            Phase::Ss2 => self.next.center.z,
-            Phase::Ds1 | Phase::Ds2 => {
-                let (a, b) = if phase == Phase::Ds1 {
-                    // The 1st DS is the second half of the transfer previous -> current.
-                    (0.5, 1.0)
-                } else {
-                    (0.0, 1.0)
-                };
-                let s = ((t - span.min) / span.width().max(1e-12)).clamp(0.0, 1.0);
-                let w = a + (b - a) * s;
-                let (from, to) = if phase == Phase::Ds1 {
-                    (&self.previous, &self.current)
-                } else {
-                    (&self.current, &self.next)
-                };
-                (1.0 - w) * from.center.z + w * to.center.z
-            }
-        }
+        let w = self.phases.support_weights(t);
+        weighted(
+            w,
+            [
+                self.previous.center.z,
+                self.current.center.z,
+                self.next.center.z,
+            ],
+        )
     }
 
     /// True omega of eq. (8) for a state at time t (NaN if the model is not viable).
     pub fn true_omega(&self, t: f64, eta: &Eta) -> f64 {
-        ((self.gravity + eta[8]) / (eta[2] - self.support_height(t))).sqrt()
+        crate::model::vhip::omega(eta, self.support_height(t), self.gravity)
     }
 
     /// Every row at time t, appended to `out` in a fixed order.

@@ -1,6 +1,6 @@
 //! Vertical rows: height limits (23) and omega viability (24), imposed for every foot in
 //! contact (in double support `d_z` is ambiguous; requiring both feet is the conservative
-//! intersection, DESIGN.md section 3).
+//! intersection, docs/method.md section 4).
 
 use super::{Axis, Bound, Constraints, Family, Phase, Variant, label};
 use crate::model::robot::Interval;

@@ -1,4 +1,4 @@
-//! Demonstration CSV files (DESIGN.md section 6).
+//! Demonstration CSV files (docs/method.md section 9).
 //!
 //! Format: optional comment lines starting with `#` (and blank lines) anywhere, one header
 //! row naming the columns, then one row per sample. The columns are either the full state

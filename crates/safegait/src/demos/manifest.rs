@@ -363,7 +363,7 @@ impl DemoSet {
         };
         let mut out = String::new();
         out.push_str(
-            "# safegait demonstration set (DESIGN.md section 6): each file is one two-step cycle\n\
+            "# safegait demonstration set (docs/method.md section 9): each file is one two-step cycle\n\
              # t in [0, 2T] of the CoM state, in the canonical frame (support foothold of the\n\
              # first step at the origin, z above flat ground).\n",
         );

@@ -1,5 +1,5 @@
 //! Demonstrations: the synthetic preview-control generator, CSV files, mirroring and scaling
-//! (DESIGN.md section 6).
+//! (docs/method.md section 9).
 //!
 //! A **demonstration** is one two-step cycle `t in [0, 2T]` of the CoM state
 //! `eta = [c_x c_y c_z  dc_x dc_y dc_z  ddc_x ddc_y ddc_z]` (paper Section V-A), starting in
@@ -65,8 +65,8 @@ impl Demonstration {
 }
 
 /// How a set was made: the generator, its seed and parameters, and the transforms applied
-/// since (DESIGN.md section 6: "the generator, its seed and its parameters are part of the
-/// project").
+/// since (docs/method.md section 9: the generator, its seed and its parameters are part
+/// of the project).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeneratorInfo {
     /// Generator name, e.g. [`preview::METHOD`].

@@ -1,5 +1,5 @@
-//! Synthetic demonstrations by ZMP preview control on the cart-table model (DESIGN.md
-//! section 6).
+//! Synthetic demonstrations by ZMP preview control on the cart-table model
+//! (docs/method.md section 9).
 //!
 //! The paper's Walker2 logs are not public, so the project makes its own demonstrations with
 //! a classical pattern generator that shares nothing with the LC-KMP heuristics it is meant
@@ -48,9 +48,9 @@
 //! has support foothold `F_j = (j l_x, -+ |l_y|/2)` (right foot for even `j`). A demonstration
 //! window starts at the middle of the double support into an even (right-foot) step `j`
 //! (`window_step`, default 6, i.e. 4.2 s of walking for Walker2, long past the transient) and
-//! lasts two steps; it is expressed relative to `F_j` (DESIGN.md section 1).
+//! lasts two steps; it is expressed relative to `F_j` (docs/method.md section 1).
 //!
-//! # Perturbations (DESIGN.md section 6), all drawn from the seeded [`Rng`]
+//! # Perturbations (docs/method.md section 9), all drawn from the seeded [`Rng`]
 //! Demonstration `h` gets its own generator `Rng::new(s_h)`, where `s_h` is the `h`-th draw of
 //! `Rng::new(seed)`: demonstration `h` is the same whether 4 or 64 are generated.
 //! - step length `l_x (1 + a)`, `a ~ U(-0.05, 0.05)`, a separate walk per demonstration;

@@ -1,6 +1,6 @@
-//! Transforms of demonstrations: mirroring to the other support side (DESIGN.md section 1)
-//! and kinematic scaling to another robot (paper Remark 3 and Section VII-E, DESIGN.md
-//! section 6).
+//! Transforms of demonstrations: mirroring to the other support side (docs/method.md section 1)
+//! and kinematic scaling to another robot (paper Remark 3 and Section VII-E, docs/method.md
+//! section 9).
 
 use crate::model::InputError;
 use crate::model::robot::Robot;

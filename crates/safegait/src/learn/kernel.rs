@@ -1,5 +1,5 @@
 //! The Gaussian kernel `k(t, s) = exp(-h (t - s)^2)` of Section VII-A and its derivative
-//! blocks (DESIGN.md section 4).
+//! blocks (docs/method.md section 5).
 //!
 //! `eta` stacks position, velocity and acceleration, so the kernel between two trajectory
 //! points is the 9x9 block `[d^a/dt^a d^b/ds^b k(t, s)]_{a,b in {0,1,2}} (x) I_3`. With

@@ -8,7 +8,7 @@
 //! `w = Phi U_r S_r^{-1/2} z`. Then `||w||^2 = z^T z` and every trajectory point is linear in
 //! `z`: `eta(t) = B(t) z` with `B(t)` built from `b(t) = S_r^{-1/2} U_r^T kappa(t)`.
 //! The Gram matrix is numerically low-rank (about 29 of 183 per axis for h = 14 on a
-//! 25 ms grid, DESIGN.md section 9), so keeping the eigenvalues above a relative tolerance
+//! 25 ms grid, docs/method.md section 8.1), so keeping the eigenvalues above a relative tolerance
 //! gives a small, well-conditioned QP (`3 r` variables) instead of the ill-conditioned dual
 //! with `K + lambda Sigma` of condition 1e9-1e11. Constraints at *any* time are then rows
 //! `g^T B(t) z >= c`, which is what lets the planner check and enforce them between the
@@ -45,6 +45,9 @@ impl Default for KmpConfig {
         }
     }
 }
+
+/// Basis columns formed at a time by [`KernelBasis::eta_into`] (on the stack).
+pub const EVAL_CHUNK: usize = 32;
 
 /// An orthonormal basis of the span of the kernel features at a set of centre times.
 #[derive(Debug, Clone)]
@@ -252,6 +255,54 @@ impl KernelBasis {
             Some((t0, ds)) if (t - t0).abs() <= 1e-12 * t0.abs().max(1.0) => ds,
             _ => &[],
         }
+    }
+
+    /// `eta(t)` for coefficients `z` (`3 r`, axis-major as in [`eta_from_basis`]) without
+    /// allocating (the 1 kHz evaluation of a plan in a control loop): the basis values are
+    /// formed [`EVAL_CHUNK`] columns at a time on the stack, each exactly as
+    /// [`KernelBasis::eval_into`] forms it, and summed in the order of [`eta_from_basis`],
+    /// so the result has the same bits as `eta_from_basis(&self.eval(t), z, r)` (the
+    /// plan's 1 ms samples come from the same sums).
+    pub fn eta_into(&self, t: f64, z: &[f64], out: &mut [f64; 9]) {
+        let r = self.rank();
+        debug_assert_eq!(z.len(), 3 * r);
+        let zero = self.zero_derivatives_at(t);
+        let mut acc = [0.0f64; 9];
+        let mut j0 = 0;
+        while j0 < r {
+            let j1 = (j0 + EVAL_CHUNK).min(r);
+            let w = j1 - j0;
+            let mut vals = [[0.0f64; EVAL_CHUNK]; 3];
+            for (i, &c) in self.centers.iter().enumerate() {
+                let blk = self.kernel.block(t, c);
+                for b in 0..3 {
+                    let row = &self.m_rows[(3 * i + b) * r + j0..(3 * i + b) * r + j1];
+                    for (d, blk_d) in blk.iter().enumerate() {
+                        let kv = blk_d[b];
+                        if kv == 0.0 {
+                            continue;
+                        }
+                        for (o, mv) in vals[d][..w].iter_mut().zip(row) {
+                            *o += kv * mv;
+                        }
+                    }
+                }
+            }
+            for &d in zero {
+                vals[d] = [0.0; EVAL_CHUNK];
+            }
+            for (l, j) in (j0..j1).enumerate() {
+                let (x, y, zz) = (z[j], z[r + j], z[2 * r + j]);
+                for d in 0..3 {
+                    let v = vals[d][l];
+                    acc[3 * d] += v * x;
+                    acc[3 * d + 1] += v * y;
+                    acc[3 * d + 2] += v * zz;
+                }
+            }
+            j0 = j1;
+        }
+        *out = acc;
     }
 
     /// [`KernelBasis::eval_into`] into a new vector.

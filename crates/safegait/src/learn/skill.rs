@@ -1,6 +1,6 @@
 //! A learned walking skill: everything that depends on the demonstrations and the robot but
-//! not on the footholds, computed once and reused by every plan (DESIGN.md section 4,
-//! "structure worth exploiting").
+//! not on the footholds, computed once and reused by every plan (docs/method.md
+//! sections 5 and 8.1).
 //!
 //! Pipeline (Section V-B): demonstrations (scaled to the robot by Remark 3 and brought to
 //! right support) -> GMM on `(t, eta)` (eq. 29) -> GMR reference `{t_n, mu_n, Sigma_n}` ->
@@ -16,6 +16,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::constraints::compiled::TimeTable;
+use crate::constraints::desired_times;
 use crate::constraints::{ConstraintSpec, Constraints};
 use crate::demos::DemoSet;
 use crate::learn::LearnError;
@@ -30,8 +31,6 @@ use crate::model::InputError;
 use crate::model::footholds::Task;
 use crate::model::robot::{Robot, Side};
 use crate::model::state::{Eta, Mat9};
-use crate::plan::COARSE_STRIDE;
-use crate::plan::desired::desired_times;
 use crate::qp::DenseQp;
 
 /// How desired points enter the reference (Section VI-C).
@@ -51,7 +50,7 @@ pub enum ConstraintTimes {
     /// At the reference times `t_n` only (eq. 31 as written).
     Reference,
     /// At every time of the dense 1 ms grid; rows are generated lazily, the violated ones
-    /// only, until the whole grid holds (DESIGN.md section 9, lever L4 made exact).
+    /// only, until the whole grid holds (docs/method.md section 7, lever L4, made exact).
     Dense,
 }
 
@@ -77,14 +76,14 @@ pub struct Formulation {
     /// the CoP inside the next sole), and the near-hard desired point then gave way in
     /// velocity as well as in position: 1 % of random requests inside the limits ended at
     /// 1.0-1.9 mm/s. With rest built into the basis only the position gives way, and the
-    /// plan stops where the dynamics allow, inside the support (README method notes). It
+    /// plan stops where the dynamics allow, inside the support (docs/method.md section 7, lever L3). It
     /// also removes 2 of the `r` coefficients per axis, so the QP is smaller.
     pub terminal_rest: bool,
 }
 
 impl Formulation {
     /// Sections IV-VI as written: paper rows at the reference times, desired points with
-    /// covariance 1e-6 I appended (DESIGN.md section 9 reproduces its shortfalls).
+    /// covariance 1e-6 I appended (docs/method.md section 12 measures its shortfalls).
     pub fn paper() -> Self {
         Formulation {
             name: "paper".into(),
@@ -96,7 +95,7 @@ impl Formulation {
         }
     }
 
-    /// The project's default (README "Method notes"): time-to-touchdown one-step region,
+    /// The project's default (docs/method.md section 7): time-to-touchdown one-step region,
     /// CoP rows for both omega extremes, near-hard desired points (1e-10) replacing the GMR
     /// point at their time, and rows enforced on the whole 1 ms grid.
     pub fn safegait() -> Self {
@@ -127,7 +126,7 @@ pub struct LearnConfig {
     pub gmm: GmmConfig,
     /// KMP (h, lambda, basis rank tolerance).
     pub kmp: KmpConfig,
-    /// Spacing of the reference grid `t_n` (s); DESIGN.md section 2: 0.025.
+    /// Spacing of the reference grid `t_n` (s); docs/method.md section 2: 0.025.
     pub reference_dt_s: f64,
     /// Spacing of the dense verification grid (s): 0.001.
     pub dense_dt_s: f64,
@@ -144,6 +143,11 @@ impl Default for LearnConfig {
     }
 }
 
+/// The stride (in 1 ms steps) of the planner's coarse scans by default: each skill keeps
+/// its dense basis table at these times too, so coarse scans run in blocks like the dense
+/// ones (the planner's `SearchSettings::coarse_stride`).
+pub const COARSE_STRIDE: usize = 5;
+
 /// Evenly spaced times covering `[0, end]` with spacing close to `dt` (both ends included).
 pub fn time_grid(end: f64, dt: f64) -> Vec<f64> {
     let n = (end / dt).round().max(1.0) as usize;
@@ -153,7 +157,7 @@ pub fn time_grid(end: f64, dt: f64) -> Vec<f64> {
 /// A learned skill with all per-skill precomputation.
 #[derive(Debug)]
 pub struct Skill {
-    pub(crate) robot: Robot,
+    pub(crate) robot: Arc<Robot>,
     pub(crate) formulation: Formulation,
     pub(crate) config: LearnConfig,
     pub(crate) demos: DemoSet,
@@ -163,16 +167,18 @@ pub struct Skill {
     pub(crate) grid: BasisTable,
     pub(crate) dense: BasisTable,
     /// `dense` at the times of a coarse scan with the default stride
-    /// ([`COARSE_STRIDE`], see [`crate::plan::PlannerSettings::coarse_stride`]).
+    /// ([`COARSE_STRIDE`], the planner's default coarse stride).
     pub(crate) coarse: BasisTable,
     /// Phases and first-step offsets at the grid and dense times.
     pub(crate) grid_times: TimeTable,
     pub(crate) dense_times: TimeTable,
+    /// The dense grid's times (s), shared with every plan.
+    pub(crate) dense_times_s: Arc<[f64]>,
     /// Basis values at the four desired times.
     pub(crate) desired_basis: [Vec<f64>; 4],
     /// Precision of the desired points, `Sigma_bar^{-1}`.
     pub(crate) desired_weight: Mat9,
-    pub(crate) qp: DenseQp,
+    pub(crate) qp: Arc<DenseQp>,
     /// Linear term of the GMR reference points, `-sum_n B_n^T Sigma_n^{-1} mu_n`.
     pub(crate) f_reference: Vec<f64>,
     pub(crate) learn_ms: f64,
@@ -196,15 +202,13 @@ impl Skill {
             return Err(LearnError::Unusable(format!(
                 "desired variance must be positive, got {}",
                 formulation.desired_variance
-            ))
-            .into());
+            )));
         }
         if demos.demos.len() < 2 {
             return Err(LearnError::TooFewDemonstrations {
                 needed: 2,
                 got: demos.demos.len(),
-            }
-            .into());
+            });
         }
         check_learn_inputs(robot, demos, source, config)?;
         let mut demos = demos.for_robot(source, robot)?;
@@ -239,15 +243,16 @@ impl Skill {
         for &t in &grid_times {
             let (m, c) = gmr.predict(&[t]);
             if m.len() != 9 || c.nrows() != 9 {
-                return Err(LearnError::Unusable("GMR output is not 9-dimensional".into()).into());
+                return Err(LearnError::Unusable(
+                    "GMR output is not 9-dimensional".into(),
+                ));
             }
             let mean = Eta::from_fn(|i, _| m[i]);
             let cov = Mat9::from_fn(|i, j| 0.5 * (c[(i, j)] + c[(j, i)]));
             if !mean.iter().chain(cov.iter()).all(|v| v.is_finite()) {
                 return Err(LearnError::NonFinite {
                     what: format!("GMR reference at t = {t:.3} s"),
-                }
-                .into());
+                });
             }
             reference.mean.push(mean);
             reference.cov.push(cov);
@@ -275,9 +280,9 @@ impl Skill {
         // KMP objective (32): reference points (minus replaced ones) and desired points.
         let lambda = config.kmp.lambda;
         if !(lambda.is_finite() && lambda > 0.0) {
-            return Err(
-                LearnError::Unusable(format!("lambda must be positive, got {lambda}")).into(),
-            );
+            return Err(LearnError::Unusable(format!(
+                "lambda must be positive, got {lambda}"
+            )));
         }
         let grid = BasisTable::new(&basis, &grid_times);
         let mut h = DMatrix::identity(n, n) * lambda;
@@ -320,7 +325,7 @@ impl Skill {
         let grid_times_table = TimeTable::new(&grid_times, &probe);
         let dense_times = TimeTable::new(&dense_t, &probe);
         Ok(Skill {
-            robot: robot.clone(),
+            robot: Arc::new(robot.clone()),
             formulation: formulation.clone(),
             config: config.clone(),
             demos,
@@ -332,9 +337,10 @@ impl Skill {
             coarse,
             grid_times: grid_times_table,
             dense_times,
+            dense_times_s: dense_t.into(),
             desired_basis,
             desired_weight,
-            qp,
+            qp: Arc::new(qp),
             f_reference,
             learn_ms: start.elapsed().as_secs_f64() * 1e3,
             gmm_gmr_ms,
@@ -522,16 +528,14 @@ fn check_learn_inputs(
             if !t.is_finite() || e.iter().any(|v| !v.is_finite()) {
                 return Err(LearnError::NonFinite {
                     what: format!("demonstration {:?}, sample {}", d.name, k + 1),
-                }
-                .into());
+                });
             }
             if e.iter().any(|v| v.abs() > MAX_STATE_MAGNITUDE) {
                 return Err(LearnError::Unusable(format!(
                     "demonstration {:?}, sample {}: a state value beyond {MAX_STATE_MAGNITUDE:e} (expected m, m/s, m/s^2)",
                     d.name,
                     k + 1
-                ))
-                .into());
+                )));
             }
             if k > 0 && *t <= d.t[k - 1] {
                 return Err(InputError::field(
@@ -553,22 +557,21 @@ fn check_learn_inputs(
         return Err(LearnError::Unusable(format!(
             "reference grid spacing must lie in (0, 2T = {end}] s, got {}",
             config.reference_dt_s
-        ))
-        .into());
+        )));
     }
     if !dt_ok(config.dense_dt_s, config.reference_dt_s) || end / config.dense_dt_s > MAX_DENSE_TIMES
     {
         return Err(LearnError::Unusable(format!(
             "dense grid spacing must lie in (0, reference spacing {}] s with at most {MAX_DENSE_TIMES:e} times over 2T, got {}",
             config.reference_dt_s, config.dense_dt_s
-        ))
-        .into());
+        )));
     }
     let k = &config.kmp;
     if !(k.h.is_finite() && k.h > 0.0) {
-        return Err(
-            LearnError::Unusable(format!("kernel width h must be positive, got {}", k.h)).into(),
-        );
+        return Err(LearnError::Unusable(format!(
+            "kernel width h must be positive, got {}",
+            k.h
+        )));
     }
     // A kernel much narrower than the spacing of its centres (the reference times) leaves
     // the trajectory between them uncontrolled: it oscillates between the 1 ms verification
@@ -581,18 +584,18 @@ fn check_learn_inputs(
             k.h,
             MIN_KERNEL_SPACINGS * config.reference_dt_s,
             1.0 / (2.0 * (MIN_KERNEL_SPACINGS * config.reference_dt_s).powi(2))
-        ))
-        .into());
+        )));
     }
     if !(k.rank_tolerance.is_finite() && (0.0..1.0).contains(&k.rank_tolerance)) {
         return Err(LearnError::Unusable(format!(
             "basis rank tolerance must lie in [0, 1), got {}",
             k.rank_tolerance
-        ))
-        .into());
+        )));
     }
     if config.gmm.components == 0 {
-        return Err(LearnError::Unusable("a GMM needs at least one component".into()).into());
+        return Err(LearnError::Unusable(
+            "a GMM needs at least one component".into(),
+        ));
     }
     Ok(())
 }

@@ -1,4 +1,4 @@
-//! Footholds of one two-step plan (`d^{i-1}`, `d^i`, `d^{i+1}`, DESIGN.md section 1), the
+//! Footholds of one two-step plan (`d^{i-1}`, `d^i`, `d^{i+1}`, docs/method.md section 1), the
 //! built-in tasks of Section VII-B/C, and the footholds file format.
 
 use std::path::Path;
@@ -23,7 +23,7 @@ pub struct Footholds {
     pub support: Side,
 }
 
-/// Built-in tasks of the paper (Section VII-B/C, DESIGN.md section 8).
+/// Built-in tasks of the paper (Section VII-B/C, docs/method.md section 11).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Task {
     /// Flat ground, constant height 0.61 m, step length 0.15 m.
@@ -43,7 +43,7 @@ impl Task {
 
     /// The task's footholds for a robot with nominal step width `|l_y|`, right support.
     ///
-    /// Resolution (README "Method notes"): the paper's "current" and "next" step lengths are
+    /// Resolution (docs/method.md section 11): the paper's "current" and "next" step lengths are
     /// `d^i - d^{i-1}` and `d^{i+1} - d^i`, and likewise for the step heights, so for Task 2
     /// `d^{i-1} = (0, w/2, 0)`, `d^i = (0.25, -w/2, 0.07)`, `d^{i+1} = (0.45, w/2, 0)`.
     pub fn footholds(self, robot: &Robot) -> Footholds {

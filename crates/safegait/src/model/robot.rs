@@ -1,4 +1,4 @@
-//! Robot parameters (paper Table I and Section VII-E; DESIGN.md section 7) and support sides.
+//! Robot parameters (paper Table I and Section VII-E; docs/method.md section 10) and support sides.
 //!
 //! A robot file is TOML; every quantity carries its unit in its key. Bounds are given for the
 //! **right** foot as the current support (the swing foot steps to +y); [`Robot::step_width`] and
@@ -154,7 +154,7 @@ impl Robot {
     }
 
     /// Walker2 with the numbers of Table I (T, z_c and the demonstrated gait from Section
-    /// VII-A; u = 0.6 as DESIGN.md section 7 decides).
+    /// VII-A; u = 0.6 as docs/method.md section 10 decides).
     pub fn walker2() -> Self {
         Robot {
             name: "walker2".into(),
@@ -172,7 +172,8 @@ impl Robot {
             omega_per_s: Interval::new(3.4, 5.1),
             height_m: Interval::new(0.51, 0.71),
             max_step_rise_m: 0.2,
-            source: "paper Table I; T, z_c from Section VII-A; u = 0.6 (DESIGN.md 7)".into(),
+            source: "paper Table I; T, z_c from Section VII-A; u = 0.6 (docs/method.md section 10)"
+                .into(),
         }
     }
 

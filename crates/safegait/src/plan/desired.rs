@@ -7,8 +7,9 @@
 //! which also gives the CoM at `T/2` and every velocity and acceleration (eq. 40); at `2T` it
 //! rests over `d^{i+1}` (eqs. 36, 41). Vertical (VI-B): piecewise linear, `z_c` above the
 //! footholds (eqs. 42-44). In a multi-step walk the first point is the robot's current state
-//! (DESIGN.md section 5), so consecutive plans join continuously.
+//! (docs/method.md section 6), so consecutive plans join continuously.
 
+pub use crate::constraints::desired_times;
 use crate::model::footholds::Footholds;
 use crate::model::robot::Robot;
 use crate::model::state::Eta;
@@ -20,11 +21,6 @@ pub struct DesiredPoint {
     pub t: f64,
     /// Desired state (same frame as the footholds it was computed from).
     pub eta: Eta,
-}
-
-/// The times of the four desired points, `{0, T/2, T, 2T}`.
-pub fn desired_times(step_time: f64) -> [f64; 4] {
-    [0.0, step_time / 2.0, step_time, 2.0 * step_time]
 }
 
 /// LIP with CoP at the origin through `c(0) = c0`, `c(T) = ct` (eqs. 38-39): the initial

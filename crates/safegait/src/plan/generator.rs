@@ -1,49 +1,44 @@
-//! The walking generator behind the receding horizon, as a trait, so that the closed-loop
-//! runner ([`super::runner`]) can be driven by another generator than LC-KMP (e.g. the
-//! linear / nonlinear MPC or LQR-DCM baselines of the paper's Table V).
+//! One interface for every walking generator: LC-KMP ([`LcKmp`](super::LcKmp)) and each
+//! baseline of the paper's comparisons implement [`Generator`], and return a
+//! [`Trajectory`].
 //!
-//! At the start of every step cycle the runner asks its [`WalkingGenerator`] for a
-//! two-step reference from the robot's current state ([`CycleRequest`]: the three
-//! footholds `d^{i-1}, d^i, d^{i+1}` of Section IV-C, the state, the step timing and the
-//! footholds that follow, for generators with a longer horizon). The answer is a
-//! [`Trajectory`] — anything that evaluates `eta(t)` (eq. 9's state vector, 9 values:
-//! position, velocity, acceleration) at a local time `t in [0, 2T]` — with, optionally,
-//! the generator's own verification report and desired points.
-//!
-//! Everything is expressed in the *plan frame* of [`super::horizon`]: the world frame
-//! shifted down by the current foothold's height (`CycleRequest::z_offset`); the runner
-//! shifts back. When a generator gives no report, the runner checks the trajectory itself
-//! against the same rows as LC-KMP ([`verify_trajectory`]: every row of Section IV at the
-//! reference times and on the 1 ms grid, and the implied CoP of eq. 7 against the support
-//! polygon), so walks of different generators are measured alike.
-//!
-//! [`super::horizon::SkillBank`] (LC-KMP, one learned skill per step timing) is the
-//! default implementation.
+//! A generator is built for one robot (with its step timing) and answers a
+//! [`PlanRequest`] — the three footholds `d^{i-1}, d^i, d^{i+1}` with the support side,
+//! optionally the robot's current state and the nominal CoM heights, world frame — with a
+//! two-step CoM trajectory over `[0, 2T]` and, optionally, its own verification. Where a
+//! generator gives none, the caller checks the trajectory against the rows of Section IV
+//! with [`verify_trajectory`](super::verify::verify_trajectory), so every method is measured
+//! alike. The walk ([`crate::walk`]) drives any generator this way.
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use safegait::plan::generator::{CycleRequest, Generated, GeneratorError, Trajectory, WalkingGenerator};
-//! use safegait::walk::{Mode, Overrides, Outcome, Scenario, Walker};
-//! use safegait::model::state::Eta;
+//! use safegait::model::{Eta, PlanRequest, Robot};
+//! use safegait::plan::generator::{Generated, Generator, GeneratorError, Trajectory};
+//! use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario, Walker};
 //!
 //! /// Stand still over the middle of the current foot (a toy generator).
 //! #[derive(Debug)]
-//! struct Still(Eta);
+//! struct Still(Eta, f64);
 //! impl Trajectory for Still {
+//!     fn duration(&self) -> f64 { self.1 }
 //!     fn eval(&self, _t: f64) -> Eta { self.0 }
 //! }
-//! struct StandStill;
-//! impl WalkingGenerator for StandStill {
+//! struct StandStill(Robot);
+//! impl Generator for StandStill {
 //!     fn name(&self) -> &str { "stand-still" }
-//!     fn plan(&self, req: &CycleRequest<'_>) -> Result<Generated, GeneratorError> {
+//!     fn plan(&self, req: &PlanRequest) -> Result<Generated, GeneratorError> {
 //!         let mut e = Eta::zeros();
-//!         let d = req.request.footholds.current;
-//!         e[0] = d.x; e[1] = d.y; e[2] = d.z + req.robot.nominal_com_height_m;
-//!         Ok(Generated::new(Arc::new(Still(e))))
+//!         let d = req.footholds.current;
+//!         e[0] = d.x; e[1] = d.y; e[2] = d.z + self.0.nominal_com_height_m;
+//!         let trajectory = Arc::new(Still(e, 2.0 * self.0.step_time_s));
+//!         Ok(Generated::new(trajectory, req.footholds))
 //!     }
 //! }
 //! let scenario = Scenario::resolve("stairs", &Overrides::default())?;
-//! let result = Walker::new(&scenario, &StandStill, Mode::ClosedLoop, false)?.finish();
+//! let generators = GeneratorSet::build(&scenario, "stand-still", |robot| {
+//!     Ok(Box::new(StandStill(robot.clone())))
+//! })?;
+//! let result = Walker::new(&scenario, &generators, Mode::ClosedLoop, false)?.finish();
 //! println!("fell: {}", result.summary.fell);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -51,52 +46,64 @@
 use std::fmt::Debug;
 use std::sync::Arc;
 
-use crate::constraints::Constraints;
-use crate::model::robot::Robot;
-use crate::model::state::Eta;
-use crate::plan::{Plan, PlanError, PlanRequest, PlannerSettings};
+use serde::Serialize;
 
-use crate::walk::footsteps::{Foothold, StepTiming};
-use crate::walk::horizon::Outcome;
+use crate::model::{Eta, Footholds, PlanRequest};
 
-/// A reference trajectory of one cycle: `eta(t)` at local time `t` (s, `0 <= t <= 2T`),
-/// plan frame. The runner evaluates it at every control tick (1 kHz).
+use super::error::PlanError;
+use super::two_step::Plan;
+
+/// A CoM trajectory over `[0, duration]`, evaluable at any time (clamped to the interval).
+/// A walk evaluates it at every control tick (1 kHz).
 pub trait Trajectory: Debug + Send + Sync {
-    /// `[c_x c_y c_z dc_x dc_y dc_z ddc_x ddc_y ddc_z]` (m, m/s, m/s^2) at local time `t`.
-    fn eval(&self, t: f64) -> Eta;
-}
+    /// Length of the trajectory (s); `2T` for a two-step plan.
+    fn duration(&self) -> f64;
 
-impl Trajectory for Plan {
-    fn eval(&self, t: f64) -> Eta {
-        Plan::eval(self, t)
+    /// `eta(t) = [c_x c_y c_z dc_x dc_y dc_z ddc_x ddc_y ddc_z]` (m, m/s, m/s^2) at time
+    /// `t` (world frame; clamped to `[0, duration]`).
+    fn eval(&self, t: f64) -> Eta;
+
+    /// [`Trajectory::eval`] into a caller's array (implementations that can evaluate
+    /// without allocating override it).
+    fn eval_into(&self, t: f64, out: &mut [f64; 9]) {
+        out.copy_from_slice(self.eval(t).as_slice());
     }
 }
 
-/// What a generator is asked at the start of cycle `cycle`.
-#[derive(Debug, Clone)]
-pub struct CycleRequest<'a> {
-    /// Cycle number k: the plan covers footholds k, k+1, k+2.
-    pub cycle: usize,
-    /// The robot, with this cycle's step time T and double-support ratio.
-    pub robot: &'a Robot,
-    /// The step timing of the cycle (that of the step landing on foothold k+2).
-    pub timing: StepTiming,
-    /// Footholds `d^{i-1}, d^i, d^{i+1}` with the support side, the state to start from
-    /// (`None` only for the first cycle of a walk that starts in the nominal gait) and the
-    /// nominal CoM heights above the three footholds (eqs. 42-44), all in the plan frame.
-    pub request: PlanRequest,
-    /// Footholds after `d^{i+1}` (world frame; subtract `z_offset` for the plan frame).
-    pub upcoming: &'a [Foothold],
-    /// World z of the plan frame's origin (the current foothold's height, m).
-    pub z_offset: f64,
-    /// This plan is executed to `2T` and must end at rest over `d^{i+1}` (last plan or brake).
-    pub final_plan: bool,
+impl Trajectory for Plan {
+    fn duration(&self) -> f64 {
+        Plan::duration(self)
+    }
+
+    fn eval(&self, t: f64) -> Eta {
+        Plan::eval(self, t)
+    }
+
+    fn eval_into(&self, t: f64, out: &mut [f64; 9]) {
+        Plan::eval_into(self, t, out)
+    }
 }
 
-/// A generator's verification of its trajectory (the planner's measures, Section VII).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct CycleReport {
-    /// No row violated beyond the tolerances (grid 1e-9, dense 1e-6 for LC-KMP).
+/// Whether the plan starts at the state it was asked to start from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// A verified plan that starts at the given state.
+    Planned,
+    /// The state could not be kept (`PlanError::NotCapturable`): the closest safe plan is
+    /// returned, and whoever executes it absorbs the gap at its start.
+    NotCapturable {
+        /// Distance between the state and the plan at t = 0 (m).
+        error_m: f64,
+        /// Rows binding near t = 0.
+        binding: Vec<String>,
+    },
+}
+
+/// A trajectory's check against the rows of Section IV (the planner's measures, Section
+/// VII): a generator's own, or [`verify_trajectory`](super::verify::verify_trajectory)'s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Verification {
+    /// No row violated beyond the tolerances (grid 1e-9, dense 1e-6).
     pub verified: bool,
     /// Largest row violation at the rows' own times (row units).
     pub violation_max_grid: f64,
@@ -110,39 +117,64 @@ pub struct CycleReport {
     pub plan_ms: f64,
 }
 
+/// Counters of one solve (what the method spent its time on).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct SolveStats {
+    /// Decision variables.
+    pub variables: usize,
+    /// Inequality rows of the (last) QP, including those never added lazily.
+    pub candidate_rows: usize,
+    /// Inequality rows that entered the (last) QP.
+    pub rows_in_qp: usize,
+    /// Equality rows.
+    pub equalities: usize,
+    /// Rows active at the solution.
+    pub active: usize,
+    /// QPs solved (1 for the linear MPCs, one per SQP iteration or row-generation round).
+    pub qp_solves: usize,
+    /// Goldfarb-Idnani iterations, summed over all QPs.
+    pub qp_iterations: usize,
+    /// SQP iterations (NMPC only).
+    pub sqp_iterations: Option<usize>,
+    /// Largest KKT residual of the final QP (NMPC only).
+    pub kkt_final_qp: Option<f64>,
+    /// Largest KKT residual of the nonlinear problem at the solution (NMPC only).
+    pub kkt_nonlinear: Option<f64>,
+}
+
 /// A generator's answer.
 #[derive(Debug, Clone)]
 pub struct Generated {
-    /// The reference (plan frame).
+    /// The CoM trajectory (world frame) over `[0, 2T]`.
     pub trajectory: Arc<dyn Trajectory>,
+    /// The footholds planned on (world frame).
+    pub footholds: Footholds,
     /// Whether the requested state could be kept.
     pub outcome: Outcome,
-    /// The rows and regions of the plan (plan frame); `None`: built by the runner with
-    /// [`Constraints::new`] for the cycle's robot and footholds and the scenario's spec.
-    pub constraints: Option<Constraints>,
-    /// The generator's own verification; `None`: the runner runs [`verify_trajectory`].
-    pub report: Option<CycleReport>,
-    /// Desired points `(t, eta)` (plan frame), for plots; may be empty.
+    /// The generator's own verification; `None`: the caller runs
+    /// [`verify_trajectory`](super::verify::verify_trajectory).
+    pub report: Option<Verification>,
+    /// Desired points `(t, eta)` (world frame), for plots; may be empty.
     pub desired: Vec<(f64, Eta)>,
-    /// The LC-KMP plan, when the generator is LC-KMP.
-    pub lckmp: Option<Arc<Plan>>,
+    /// Solver counters.
+    pub stats: SolveStats,
 }
 
 impl Generated {
-    /// A trajectory with nothing else: planned, verified by the runner.
-    pub fn new(trajectory: Arc<dyn Trajectory>) -> Self {
+    /// A trajectory with nothing else: planned, to be verified by the caller.
+    pub fn new(trajectory: Arc<dyn Trajectory>, footholds: Footholds) -> Self {
         Generated {
             trajectory,
+            footholds,
             outcome: Outcome::Planned,
-            constraints: None,
             report: None,
             desired: Vec::new(),
-            lckmp: None,
+            stats: SolveStats::default(),
         }
     }
 }
 
-/// Why a generator has no plan for a cycle.
+/// Why a generator has no plan.
 #[derive(Debug, thiserror::Error)]
 pub enum GeneratorError {
     /// The LC-KMP planner failed.
@@ -158,73 +190,20 @@ pub enum GeneratorError {
     },
 }
 
-/// A walking generator: plans two steps from the current state (see the module docs).
-pub trait WalkingGenerator: Sync {
-    /// Name in reports (`lc-kmp` for the default).
+/// A walking generator: footholds and current state in, a two-step CoM trajectory out
+/// (see the module documentation). Built for one robot and step timing; holds only
+/// footstep-independent precomputation, so one instance serves a whole walk.
+pub trait Generator: Send + Sync {
+    /// Name in reports (`lc-kmp`, `vanilla_lmpc`, `lmpc_safe`, `nmpc_sqp`, `lqr_dcm`, ...).
     fn name(&self) -> &str;
-    /// Plan one cycle.
-    fn plan(&self, request: &CycleRequest<'_>) -> Result<Generated, GeneratorError>;
-    /// Time spent learning before the walk (ms).
+
+    /// Plan two steps for `request` (world frame). `request.initial_state` is the robot's
+    /// current state; without it the plan starts from the first desired point of Section
+    /// VI (eqs. 35-43).
+    fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError>;
+
+    /// Time spent learning or precomputing before the first plan (ms).
     fn learn_ms(&self) -> f64 {
         0.0
-    }
-    /// Number of learned skills (LC-KMP: one per step timing).
-    fn skills(&self) -> usize {
-        0
-    }
-}
-
-/// Check `trajectory` against every row of `constraints` (Section IV: eqs. 19-28 and the
-/// CoP rows of the formulation) at the times `0, grid_dt, ..., 2T` and on the dense grid
-/// `0, dense_dt, ..., 2T`, and its implied CoP `p = c - ddc / omega^2` (eq. 7, omega of
-/// eq. 8) against the support polygon of each phase on the dense grid. `verified` uses the
-/// planner's tolerances ([`PlannerSettings`]: 1e-9 on the grid, 1e-6 dense).
-pub fn verify_trajectory(
-    constraints: &Constraints,
-    trajectory: &dyn Trajectory,
-    grid_dt: f64,
-    dense_dt: f64,
-    plan_ms: f64,
-) -> CycleReport {
-    let end = constraints.phases.end();
-    let mut rows = Vec::new();
-    let worst = |t: f64, rows: &mut Vec<_>| -> (f64, f64) {
-        let eta = trajectory.eval(t);
-        rows.clear();
-        constraints.rows_at(t, rows);
-        let v = rows
-            .iter()
-            .map(|r: &crate::constraints::Row| r.violation(&eta))
-            .fold(0.0, f64::max);
-        let w2 = constraints.true_omega(t, &eta).powi(2);
-        let p = nalgebra::Vector2::new(eta[0] - eta[6] / w2, eta[1] - eta[7] / w2);
-        let cop = if p.iter().all(|x| x.is_finite()) {
-            constraints.support_polygon(t).max_violation(p).max(0.0)
-        } else {
-            f64::INFINITY
-        };
-        (if v.is_nan() { f64::INFINITY } else { v }, cop)
-    };
-    let times = |dt: f64| {
-        let n = (end / dt).round() as usize;
-        (0..=n).map(move |i| (i as f64 * dt).min(end))
-    };
-    let grid = times(grid_dt)
-        .map(|t| worst(t, &mut rows).0)
-        .fold(0.0, f64::max);
-    let (mut dense, mut cop) = (0.0f64, 0.0f64);
-    for t in times(dense_dt) {
-        let (v, c) = worst(t, &mut rows);
-        dense = dense.max(v);
-        cop = cop.max(c);
-    }
-    let s = PlannerSettings::default();
-    CycleReport {
-        verified: grid <= s.constraint_tol && dense <= s.verify_tol,
-        violation_max_grid: grid,
-        violation_max_dense: dense,
-        cop_outside_support_max_m: cop,
-        desired_point_error_max_m: 0.0,
-        plan_ms,
     }
 }

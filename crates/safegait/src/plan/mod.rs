@@ -1,8 +1,38 @@
-//! The planning layer: a learned [`Skill`](crate::learn::Skill) + a validated request ->
-//! a verified two-step [`Plan`] (Sections IV-VI).
+//! The planning layer: a learned [`Skill`](crate::learn::Skill) + a request -> a verified
+//! two-step [`Plan`] (Sections IV-VI).
+//!
+//! One file per step of a plan: the request as a canonical-frame problem ([`problem`],
+//! [`frame`], [`desired`]), the lazy row generation ([`planner`], with the scans of
+//! [`scan`]), the evaluation at 1 kHz ([`evaluate`]), the report and the errors. The
+//! [`generator`] traits are what LC-KMP and every baseline implement, and [`verify`] checks
+//! any trajectory against the rows of Section IV.
 
 pub mod desired;
+mod error;
+mod evaluate;
+pub mod frame;
 pub mod generator;
+mod lckmp;
 mod planner;
+mod problem;
+mod two_step;
+pub(crate) use problem::Problem;
+mod report;
+mod scan;
+mod settings;
+pub mod verify;
 
-pub use planner::*;
+pub use desired::{DesiredPoint, desired_points, desired_points_with_heights, desired_times};
+pub use error::PlanError;
+pub use frame::Frame;
+pub use generator::{
+    Generated, Generator, GeneratorError, Outcome, SolveStats, Trajectory, Verification,
+};
+pub use lckmp::LcKmp;
+pub use planner::Planner;
+pub use report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing};
+pub use settings::{PlannerSettings, SearchSettings};
+pub use two_step::Plan;
+pub use verify::verify_trajectory;
+
+pub use crate::model::PlanRequest;

@@ -59,6 +59,9 @@
 //!   exceeds that threshold and whose direction no active multiplier can absorb; the
 //!   certificate is the step direction itself.
 
+use std::borrow::Borrow;
+use std::sync::Arc;
+
 use nalgebra::DMatrix;
 
 use super::QpError;
@@ -292,7 +295,7 @@ impl DenseQp {
 }
 
 /// Settings of the active-set solver.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GiSettings {
     /// A row counts as satisfied when `a_i^T x - b_i >= -feasibility_tol` (equalities:
     /// `|e_j^T x - d_j| <= feasibility_tol`). Absolute, in the units of the row. The solver
@@ -349,8 +352,8 @@ pub struct GiStatus {
 /// After an `Infeasible` error the solver stays infeasible until `reset` (adding rows
 /// cannot repair a contradiction), and `x()` is then not meaningful.
 #[derive(Debug, Clone)]
-pub struct ActiveSetSolver<'a> {
-    qp: &'a DenseQp,
+pub struct ActiveSetSolver<Q: Borrow<DenseQp> = Arc<DenseQp>> {
+    qp: Q,
     settings: GiSettings,
     f: Vec<f64>,
 
@@ -422,10 +425,11 @@ pub struct ActiveSetSolver<'a> {
     infeasible: Option<QpError>,
 }
 
-impl<'a> ActiveSetSolver<'a> {
+impl<Q: Borrow<DenseQp>> ActiveSetSolver<Q> {
     /// A solver for linear term `f` with no rows; its state is the unconstrained minimiser.
-    pub fn new(qp: &'a DenseQp, f: &[f64], settings: GiSettings) -> Self {
-        let n = qp.n;
+    /// The factorised Hessian is borrowed (`&DenseQp`) or shared (`Arc<DenseQp>`).
+    pub fn new(qp: Q, f: &[f64], settings: GiSettings) -> Self {
+        let n = qp.borrow().n;
         let mut s = Self {
             qp,
             settings,
@@ -476,7 +480,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// [`warm_start`](Self::warm_start) lists the same rows first they are reused instead of
     /// being added again one at a time.
     pub fn reset(&mut self, f: &[f64]) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         self.kept.clear();
         self.reused = 0;
         let usable = self.input_error.is_none() && self.infeasible.is_none();
@@ -523,7 +527,9 @@ impl<'a> ActiveSetSolver<'a> {
         } else {
             self.f.extend_from_slice(f);
         }
-        self.qp.minimizer_into(&self.f, &mut self.ft, &mut self.x);
+        self.qp
+            .borrow()
+            .minimizer_into(&self.f, &mut self.ft, &mut self.x);
     }
 
     /// Forget a factorisation kept by `reset` (the empty active set needs none).
@@ -537,7 +543,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// Take up a factorisation kept by `reset` for the longest prefix of `rows` that are
     /// the kept rows, bit for bit and in the same order; returns its length.
     fn adopt_kept(&mut self, rows: &[usize]) -> usize {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let kept_q = self.kept.len() / n.max(1);
         let mut m = 0;
         while m < kept_q && m < rows.len() {
@@ -580,7 +586,7 @@ impl<'a> ActiveSetSolver<'a> {
     }
 
     fn push_row(&mut self, a: &[f64], b: f64, is_eq: bool) -> usize {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let idx = self.b.len();
         if a.len() != n {
             if self.input_error.is_none() {
@@ -620,7 +626,7 @@ impl<'a> ActiveSetSolver<'a> {
 
     /// Objective `1/2 x^T H x + f^T x` at the current point.
     pub fn objective(&self) -> f64 {
-        self.qp.objective(&self.f, &self.x)
+        self.qp.borrow().objective(&self.f, &self.x)
     }
 
     /// Active row indices (inequalities and equalities), in activation order.
@@ -664,7 +670,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// # Panics
     /// If `i >= num_rows()`.
     pub fn row(&self, i: usize) -> (&[f64], f64) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         (&self.a[i * n..(i + 1) * n], self.b[i])
     }
 
@@ -717,7 +723,7 @@ impl<'a> ActiveSetSolver<'a> {
                 ),
             });
         }
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let reused = self.adopt_kept(rows);
         for &i in &rows[reused..] {
             if self.active.len() >= n {
@@ -778,7 +784,7 @@ impl<'a> ActiveSetSolver<'a> {
     fn solve_inline(&mut self, refine: bool) -> Result<GiStatus, QpError> {
         self.check_usable()?;
         self.drop_kept();
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let mut iters = 0usize;
         let mut dependent_steps = 0usize;
         // The point is recomputed from (Q1, R, A) once the iteration ends, removing the drift
@@ -927,7 +933,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// over all rows, active ones included.
     #[inline(always)]
     fn max_violation(&self) -> f64 {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let mut max_viol: f64 = 0.0;
         for i in 0..self.b.len() {
             let (lo, hi) = self.span[i];
@@ -942,7 +948,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// is formed (a fifth of the rows of a replan's QP).
     #[inline(always)]
     fn most_violated(&self) -> Option<usize> {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let xnorm = dot(&self.x, &self.x).sqrt();
         let tol = self.settings.feasibility_tol;
         let mut best = None;
@@ -991,9 +997,11 @@ impl<'a> ActiveSetSolver<'a> {
     /// is, and the second would change `rho` at the rounding level only).
     #[inline(always)]
     fn compute_d(&mut self) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let q = self.active.len();
-        self.qp.l_inv_mul(&self.np, self.np_span, &mut self.at);
+        self.qp
+            .borrow()
+            .l_inv_mul(&self.np, self.np_span, &mut self.at);
         self.rho.copy_from_slice(&self.at);
         self.d[..q].fill(0.0);
         let at_sq = dot(&self.at, &self.at);
@@ -1026,20 +1034,20 @@ impl<'a> ActiveSetSolver<'a> {
     fn is_dependent(&self) -> bool {
         let d2 = self.d2sq.sqrt();
         let npn = self.np_norm;
-        let floor = ROUNDING_FACTOR * self.qp.j_norm * npn;
+        let floor = ROUNDING_FACTOR * self.qp.borrow().j_norm * npn;
         d2 <= DEPENDENCE_REL_TOL * self.dn + floor
     }
 
     /// Primal direction `z = J2 d2 = L^{-T} Q2 Q2^T L^{-1} np = L^{-T} rho`.
     #[inline(always)]
     fn compute_z(&mut self) {
-        self.qp.l_inv_t_mul(&self.rho, &mut self.z);
+        self.qp.borrow().l_inv_t_mul(&self.rho, &mut self.z);
     }
 
     /// Dual direction `r = R^{-1} d1`.
     #[inline(always)]
     fn compute_r(&mut self) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let q = self.active.len();
         for i in (0..q).rev() {
             let mut s = self.d[i];
@@ -1056,7 +1064,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// moves exactly that direction from `Q2` into `Q1`; the diagonal of `R` is positive).
     #[inline(always)]
     fn add_active(&mut self, p: usize, sgn: f64, up: f64) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let q = self.active.len();
         let sigma = self.d2sq.sqrt();
         debug_assert!(sigma > 0.0, "add_active needs an independent row");
@@ -1079,7 +1087,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// triangular form by rotations of rows of `R` (and the matching columns of `Q1`).
     #[inline(always)]
     fn drop_active(&mut self, k: usize) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let q = self.active.len();
         let row = self.active.remove(k);
         self.u.remove(k);
@@ -1120,7 +1128,7 @@ impl<'a> ActiveSetSolver<'a> {
     /// `R u = w1 + Q1^T ft`. This removes the drift of many incremental steps.
     #[inline(always)]
     fn recompute_pair(&mut self) {
-        let n = self.qp.n;
+        let n = self.qp.borrow().n;
         let q = self.active.len();
         // w1 = R^{-T} b_A (forward substitution), stored in `work`.
         for i in 0..q {
@@ -1145,7 +1153,7 @@ impl<'a> ActiveSetSolver<'a> {
                 }
             }
         }
-        self.qp.l_inv_t_mul(&self.rho, &mut self.x);
+        self.qp.borrow().l_inv_t_mul(&self.rho, &mut self.x);
         // u = R^{-1} (w1 + Q1^T ft).
         for i in (0..q).rev() {
             let mut s = self.rdir[i];
@@ -1216,9 +1224,9 @@ impl<'a> ActiveSetSolver<'a> {
 }
 
 /// [`ActiveSetSolver::solve`] through [`simd::dispatch`].
-struct Solve<'s, 'a>(&'s mut ActiveSetSolver<'a>, bool);
+struct Solve<'s, Q: Borrow<DenseQp>>(&'s mut ActiveSetSolver<Q>, bool);
 
-impl simd::Kernel for Solve<'_, '_> {
+impl<Q: Borrow<DenseQp>> simd::Kernel for Solve<'_, Q> {
     type Output = Result<GiStatus, QpError>;
     #[inline(always)]
     fn run(self) -> Self::Output {
@@ -1227,9 +1235,9 @@ impl simd::Kernel for Solve<'_, '_> {
 }
 
 /// [`ActiveSetSolver::warm_start`] through [`simd::dispatch`].
-struct WarmStart<'s, 'a, 'r>(&'s mut ActiveSetSolver<'a>, &'r [usize]);
+struct WarmStart<'s, 'r, Q: Borrow<DenseQp>>(&'s mut ActiveSetSolver<Q>, &'r [usize]);
 
-impl simd::Kernel for WarmStart<'_, '_, '_> {
+impl<Q: Borrow<DenseQp>> simd::Kernel for WarmStart<'_, '_, Q> {
     type Output = Result<(), QpError>;
     #[inline(always)]
     fn run(self) -> Self::Output {
@@ -1300,11 +1308,12 @@ mod tests {
     /// `J1^T H J1 = I` and `J1^T N_A = R` with `N_A` the oriented active rows, and `N_A` has
     /// no part outside `Q1` (`(I - Q1 Q1^T) L^{-1} N_A = 0`): the invariants every update
     /// must preserve.
-    fn check_invariants(s: &ActiveSetSolver<'_>, tol: f64) {
-        let n = s.qp.n;
+    fn check_invariants<Q: std::borrow::Borrow<DenseQp>>(s: &ActiveSetSolver<Q>, tol: f64) {
+        let qp: &DenseQp = s.qp.borrow();
+        let n = qp.n;
         let q = s.active.len();
-        let h = &s.qp.h;
-        let j0 = |i: usize, c: usize| if i <= c { s.qp.j0[c * n + i] } else { 0.0 };
+        let h = &qp.h;
+        let j0 = |i: usize, c: usize| if i <= c { qp.j0[c * n + i] } else { 0.0 };
         let j1: Vec<Vec<f64>> = (0..q)
             .map(|c| {
                 (0..n)
@@ -1326,7 +1335,7 @@ mod tests {
         }
         for (col, &row) in s.active.iter().enumerate() {
             let (a, _) = s.row(row);
-            let scale = a.iter().map(|v| v * v).sum::<f64>().sqrt() * s.qp.j_norm;
+            let scale = a.iter().map(|v| v * v).sum::<f64>().sqrt() * qp.j_norm;
             for i in 0..q {
                 let v: f64 = (0..n).map(|k| j1[i][k] * s.sign[col] * a[k]).sum();
                 let want = if i <= col { s.r[col * n + i] } else { 0.0 };

@@ -4,7 +4,7 @@
 //! the support of the first step, 0 the other foot, side by side at the start position), 2
 //! is where the first step lands, and so on; sides alternate. The receding horizon
 //! ([`crate::walk::horizon`]) plans cycle `k` on footholds `(k, k+1, k+2)`: previous
-//! `d^{i-1}`, current `d^i` and next `d^{i+1}` of the paper (DESIGN.md section 1).
+//! `d^{i-1}`, current `d^i` and next `d^{i+1}` of the paper (docs/method.md section 1).
 //!
 //! Generators continue from the last foothold (a step from a right foot goes to +y):
 //! - `straight`: `count` steps of `length_m` forward (negative: backward) and `rise_m` up;
@@ -95,6 +95,16 @@ pub struct StepTiming {
     pub double_support_ratio: f64,
 }
 
+impl StepTiming {
+    /// `robot` with this step time and double-support ratio.
+    pub fn apply(&self, robot: &crate::model::Robot) -> crate::model::Robot {
+        let mut r = robot.clone();
+        r.step_time_s = self.step_time_s;
+        r.double_support_ratio = self.double_support_ratio;
+        r
+    }
+}
+
 /// Where a foothold came from (for messages).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct Origin {
@@ -142,7 +152,7 @@ pub fn generate(
     com_height: f64,
 ) -> Vec<Foothold> {
     let mut out = Vec::new();
-    // Foothold 1 is `support`: right support stands at -w/2 (DESIGN.md section 1).
+    // Foothold 1 is `support`: right support stands at -w/2 (docs/method.md section 1).
     let half = support.y_sign() * width / 2.0;
     let push = |out: &mut Vec<Foothold>, p: Vector3<f64>, side, timing, origin| {
         let index = out.len();

@@ -10,7 +10,6 @@ use serde::Serialize;
 
 use crate::constraints::Phase;
 use crate::constraints::geometry::{Foot, Polygon};
-use crate::error::Error;
 use crate::model::InputError;
 use crate::model::robot::Interval;
 use crate::model::state::Eta;
@@ -19,9 +18,10 @@ use crate::sim::fall::{FallReason, StanceInfo, check_fall, is_stopped};
 use crate::sim::push::{Push, PushSize};
 use crate::sim::vhip::{Vhip, VhipInput, VhipState};
 
-use super::horizon::{CyclePlan, Outcome, SkillBank, plan_cycle};
+use super::generators::GeneratorSet;
+use super::horizon::{CyclePlan, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
-use crate::plan::generator::{GeneratorError, WalkingGenerator};
+use crate::plan::{GeneratorError, Outcome};
 
 /// Whether replanning starts from the measured (simulated) state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -52,7 +52,10 @@ pub enum WalkError {
     Input(#[from] InputError),
     /// Learning a skill failed.
     #[error("learning the skill: {0}")]
-    Learn(#[from] Error),
+    Learn(#[from] crate::learn::LearnError),
+    /// Building another generator failed.
+    #[error("{0}")]
+    Generator(String),
     /// The walk cannot start: its first plan failed.
     #[error("the first plan of the walk (cycle 0) failed: {0}")]
     FirstPlan(#[source] GeneratorError),
@@ -187,7 +190,7 @@ pub struct WalkSummary {
     pub robot: String,
     /// Closed or open loop.
     pub mode: Mode,
-    /// The walking generator (`lc-kmp` by default, [`WalkingGenerator::name`]).
+    /// The walking generator (`lc-kmp` by default, [`GeneratorSet::name`]).
     pub generator: String,
     /// Formulation of the plans (LC-KMP) and of the rows every plan is checked against.
     pub formulation: String,
@@ -265,21 +268,11 @@ struct Metrics {
     joins: Joins,
 }
 
-/// A borrowed generator (Debug prints its name).
-#[derive(Clone, Copy)]
-struct GenRef<'a>(&'a dyn WalkingGenerator);
-
-impl std::fmt::Debug for GenRef<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "WalkingGenerator({})", self.0.name())
-    }
-}
-
 /// The state of one walk in progress.
 #[derive(Debug, Clone)]
 pub struct Walker<'a> {
     scenario: &'a Scenario,
-    generator: GenRef<'a>,
+    generators: &'a GeneratorSet,
     mode: Mode,
     vhip: Vhip,
     state: VhipState,
@@ -296,13 +289,6 @@ pub struct Walker<'a> {
     end: Option<(u64, End)>,
 }
 
-fn world_foot(f: &Foot, oz: f64) -> Foot {
-    Foot {
-        center: f.center + Vector3::new(0.0, 0.0, oz),
-        ..*f
-    }
-}
-
 fn distance_outside(iv: Interval, v: f64) -> f64 {
     if v < iv.min {
         iv.min - v
@@ -314,11 +300,11 @@ fn distance_outside(iv: Interval, v: f64) -> f64 {
 }
 
 impl<'a> Walker<'a> {
-    /// Plan the first cycle with `generator` ([`SkillBank`] for LC-KMP) and place the robot
-    /// at its start. `record` keeps every tick.
+    /// Plan the first cycle with `generators` ([`GeneratorSet::lc_kmp`] for LC-KMP) and
+    /// place the robot at its start. `record` keeps every tick.
     pub fn new(
         scenario: &'a Scenario,
-        generator: &'a dyn WalkingGenerator,
+        generators: &'a GeneratorSet,
         mode: Mode,
         record: bool,
     ) -> Result<Walker<'a>, WalkError> {
@@ -339,7 +325,7 @@ impl<'a> Walker<'a> {
         };
         let final_plan = scenario.cycles() == 1 || scenario.brake_time_s.is_some_and(|b| b <= 0.0);
         let first = plan_cycle(
-            generator,
+            generators,
             &scenario.robot,
             &scenario.formulation.constraints,
             fh,
@@ -357,7 +343,7 @@ impl<'a> Walker<'a> {
         };
         let mut w = Walker {
             scenario,
-            generator: GenRef(generator),
+            generators,
             mode,
             vhip: Vhip {
                 gravity: scenario.robot.gravity_mps2,
@@ -457,7 +443,7 @@ impl<'a> Walker<'a> {
         let final_plan = k + 1 == self.scenario.cycles()
             || self.scenario.brake_time_s.is_some_and(|b| b <= t + 1e-9);
         match plan_cycle(
-            self.generator.0,
+            self.generators,
             &self.scenario.robot,
             &self.scenario.formulation.constraints,
             &self.scenario.footholds,
@@ -517,7 +503,6 @@ impl<'a> Walker<'a> {
             return false;
         };
         let cons = &plan.constraints;
-        let oz = plan.z_offset;
         let tau_ticks = self.tick - plan.start_tick;
         let tau = tau_ticks as f64 * TICK_S;
         let tt = plan.step_time_s;
@@ -535,7 +520,7 @@ impl<'a> Walker<'a> {
                     eta: e,
                     dcm: xy,
                     cop: xy,
-                    support_z: cons.next.center.z + oz,
+                    support_z: cons.next.center.z,
                 },
                 &cons.polygons[Phase::Ss2.index()],
             )
@@ -560,11 +545,7 @@ impl<'a> Walker<'a> {
         );
 
         // Support situation for the fall check (world frame).
-        let (prev, cur, next) = (
-            world_foot(&cons.previous, oz),
-            world_foot(&cons.current, oz),
-            world_foot(&cons.next, oz),
-        );
+        let (prev, cur, next) = (cons.previous, cons.current, cons.next);
         let side = plan.footholds.support;
         let td = cons.phases.touchdown();
         let (contacts, stance, stance_side, t_left) = match phase {
@@ -745,7 +726,7 @@ impl<'a> Walker<'a> {
             scenario: sc.name.clone(),
             robot: sc.robot.name.clone(),
             mode: self.mode,
-            generator: self.generator.0.name().to_string(),
+            generator: self.generators.name().to_string(),
             formulation: sc.formulation.name.clone(),
             fell: matches!(end, End::Fell(_)),
             fall_time_s: matches!(end, End::Fell(_)).then_some(end_t),
@@ -779,8 +760,8 @@ impl<'a> Walker<'a> {
             replan_events: self.events.clone(),
             pushes: self.applied.clone(),
             brake_time_s: sc.brake_time_s,
-            skills: self.generator.0.skills(),
-            learn_ms: self.generator.0.learn_ms(),
+            skills: self.generators.skills(),
+            learn_ms: self.generators.learn_ms(),
             mass_kg: sc.mass_kg,
             plan_details,
         };
@@ -794,16 +775,16 @@ impl<'a> Walker<'a> {
 
 /// Learn the skills of `scenario` and walk it once.
 pub fn walk(scenario: &Scenario, mode: Mode, record: bool) -> Result<WalkResult, WalkError> {
-    let bank = SkillBank::learn(scenario)?;
-    walk_with(scenario, &bank, mode, record)
+    let generators = GeneratorSet::lc_kmp(scenario)?;
+    walk_with(scenario, &generators, mode, record)
 }
 
-/// Walk `scenario` with already learned skills, or with another walking generator.
+/// Walk `scenario` with already learned skills, or with other generators.
 pub fn walk_with(
     scenario: &Scenario,
-    bank: &dyn WalkingGenerator,
+    generators: &GeneratorSet,
     mode: Mode,
     record: bool,
 ) -> Result<WalkResult, WalkError> {
-    Ok(Walker::new(scenario, bank, mode, record)?.finish())
+    Ok(Walker::new(scenario, generators, mode, record)?.finish())
 }

@@ -14,9 +14,9 @@ use serde::Serialize;
 use crate::model::InputError;
 use crate::sim::push::{Push, PushDirection, PushSize};
 
+use super::generators::GeneratorSet;
 use super::runner::{Mode, WalkError, Walker};
 use super::scenario::Scenario;
-use crate::plan::generator::WalkingGenerator;
 
 /// Settings of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,7 +75,7 @@ pub fn default_push_time(scenario: &Scenario) -> f64 {
 /// Sweep one direction in one mode. `progress` is called after every trial.
 pub fn sweep_direction(
     scenario: &Scenario,
-    bank: &dyn WalkingGenerator,
+    bank: &GeneratorSet,
     mode: Mode,
     direction: PushDirection,
     settings: &SweepSettings,

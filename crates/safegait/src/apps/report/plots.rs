@@ -59,7 +59,7 @@ pub fn plan_phases(plan: &Plan) -> Vec<(String, f64, f64, bool)> {
     Phase::ALL
         .iter()
         .map(|&p| {
-            let s = plan.constraints.phases.span(p);
+            let s = plan.constraints().phases.span(p);
             let name = match p {
                 Phase::Ds1 => "1st DS",
                 Phase::Ss1 => "1st SS",
@@ -87,7 +87,7 @@ pub fn plan_subtitle(plan: &Plan) -> String {
 
 /// The samples of a plan mapped by `f(t, eta)`.
 fn series(plan: &Plan, f: impl Fn(f64, &crate::model::state::Eta) -> f64) -> Vec<(f64, f64)> {
-    plan.times
+    plan.times()
         .iter()
         .zip(&plan.samples)
         .map(|(&t, e)| (t, f(t, e)))
@@ -97,10 +97,10 @@ fn series(plan: &Plan, f: impl Fn(f64, &crate::model::state::Eta) -> f64) -> Vec
 /// The times of `phase` on the plan's grid, with the phase's exact ends added, so that a
 /// per-phase curve starts and stops at the phase boundaries.
 fn phase_times(plan: &Plan, phase: Phase) -> Vec<f64> {
-    let s = plan.constraints.phases.span(phase);
+    let s = plan.constraints().phases.span(phase);
     let mut ts = vec![s.min];
     ts.extend(
-        plan.times
+        plan.times()
             .iter()
             .copied()
             .filter(|&t| t > s.min + 1e-9 && t < s.max - 1e-9),
@@ -245,7 +245,7 @@ pub fn dcm_panel(plan: &Plan, axis: usize) -> Panel {
         format!("ξ_{a} (m)"),
     );
     p.phases(&plan_phases(plan));
-    let c = &plan.constraints;
+    let c = plan.constraints();
     let mut lower = Vec::new();
     let mut upper = Vec::new();
     for phase in Phase::ALL {
@@ -314,7 +314,7 @@ pub fn cop_panel(plan: &Plan, axis: usize) -> Panel {
         .map(|(n, a, b, _)| (n, a, b, false))
         .collect();
     p.phases(&unshaded);
-    let c = &plan.constraints;
+    let c = plan.constraints();
     let mut lower = Vec::new();
     let mut upper = Vec::new();
     for phase in Phase::ALL {
@@ -359,7 +359,7 @@ pub fn cop_panel(plan: &Plan, axis: usize) -> Panel {
 /// positions.
 pub fn top_view_panel(plan: &Plan) -> Panel {
     let mut p = Panel::new("Top view", "x (m)", "y (m)");
-    let c = &plan.constraints;
+    let c = plan.constraints();
     let support = plan.footholds.support;
     let feet = [
         (
@@ -452,7 +452,7 @@ fn series_xy(
     plan: &Plan,
     f: impl Fn(f64, &crate::model::state::Eta) -> [f64; 2],
 ) -> Vec<(f64, f64)> {
-    plan.times
+    plan.times()
         .iter()
         .zip(&plan.samples)
         .map(|(&t, e)| {
@@ -486,7 +486,7 @@ pub fn cop_margin_panel(plan: &Plan) -> Panel {
         series(plan, |t, e| {
             let [x, y] = plan.cop(t, e);
             -plan
-                .constraints
+                .constraints()
                 .support_polygon(t)
                 .max_violation(nalgebra::Vector2::new(x, y))
         }),

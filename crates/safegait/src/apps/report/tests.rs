@@ -276,7 +276,7 @@ fn dcm_bounds_jump_at_phase_boundaries_and_match_the_plan() {
     // Every drawn bound point inside a phase equals plan.dcm_bounds(t).
     let spans: Vec<_> = crate::constraints::Phase::ALL
         .iter()
-        .map(|&p| plan.constraints.phases.span(p))
+        .map(|&p| plan.constraints().phases.span(p))
         .collect();
     let on_boundary = |t: f64| {
         spans

@@ -266,10 +266,7 @@ pub fn walk_plots(
                 p.desired
                     .iter()
                     .filter(|d| d.0 <= p.executed_s() + 1e-9)
-                    .map(|d| {
-                        let z = if axis == 2 { p.z_offset } else { 0.0 };
-                        (p.start_s + d.0, d.1[axis] + z)
-                    })
+                    .map(|d| (p.start_s + d.0, d.1[axis]))
                     .collect::<Vec<_>>()
             })
             .collect();

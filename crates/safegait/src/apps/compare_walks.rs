@@ -1,73 +1,21 @@
-//! The baselines in the walking simulation (paper Section VII-E2, Fig. 16): any
-//! [`Generator`] as a [`WalkingGenerator`], and the brake / robust tasks with LQR-DCM, NMPC
-//! and LC-KMP driving the same scenario.
+//! The baselines in the walking simulation (paper Section VII-E2, Fig. 16): the brake and
+//! robust tasks walked by LQR-DCM, NMPC, the vanilla LMPC and LC-KMP in the same scenario.
 //!
-//! # The adapter
-//! [`BaselineWalking`] answers the runner's [`CycleRequest`] with a baseline plan:
-//! - the request's [`PlanRequest`] (the three footholds with the support side, the state the
-//!   cycle starts from and the nominal CoM heights over the footholds, plan frame) is passed
-//!   unchanged to [`Generator::plan`]; every constraint and cost of the baselines is
-//!   invariant under the plan frame's common vertical shift;
-//! - the robot (COMAN's bounds, gravity, foot) is the request's robot with the cycle's step
-//!   time and double-support ratio. A baseline precomputes for one robot (the NMPC and LMPC
-//!   condense their horizon of `2T / 0.025 s` and factorise their Hessian), so one instance
-//!   is built per distinct step timing of the scenario, as [`SkillBank`] learns one skill
-//!   per timing; a timing that was not built beforehand is built on the spot;
-//! - the trajectory is the baseline's own (piecewise jerk for the MPCs, the RK4 samples of
-//!   LQR-DCM), evaluated at the runner's 1 kHz ticks;
-//! - no report and no constraints: the runner checks every baseline trajectory itself with
-//!   [`verify_trajectory`](crate::plan::generator::verify_trajectory) against the scenario's
-//!   rows, the same rows LC-KMP's planner verifies against, so all methods are measured
-//!   alike.
-//!
-//! A baseline error (infeasible QP, SQP not converged, non-finite Riccati solution) is a
-//! [`GeneratorError::Other`]; the runner then executes the previous plan to its end and
-//! records a `failed` replan event.
-//!
-//! # The comparison
-//! [`compare_walks`] walks each scenario (closed loop) once per method and tabulates fell,
-//! stopped, final speed, the runner's violation measures, the implied CoP outside the
-//! support and the median plan time ([`WalkComparison::markdown`], [`WalkComparison::json`]).
-//! On a scenario with a push (the robust task) it also bisects the largest push of the same
-//! time and direction each method survives: "less robust" measured, not only fell/stopped
-//! at the scenario's one push.
-
-use std::collections::BTreeMap;
-use std::str::FromStr;
-use std::sync::Arc;
+//! [`compare_walks`] walks each scenario (closed loop) once per method — every method as a
+//! [`Generator`](crate::plan::Generator) per step timing in a [`GeneratorSet`] — and
+//! tabulates fell, stopped, final speed, the runner's violation measures, the implied CoP
+//! outside the support and the median plan time ([`WalkComparison::markdown`],
+//! [`WalkComparison::json`]). On a scenario with a push (the robust task) it also bisects
+//! the largest push of the same time and direction each method survives: "less robust"
+//! measured, not only fell/stopped at the scenario's one push.
 
 use serde::Serialize;
 
-use super::{BaselineError, Generator, LqrDcm, Method, Nmpc};
-use super::{Lmpc, LmpcConfig, NmpcConfig};
-use crate::error::Error;
+use crate::baselines::{BaselineError, Method, build_baseline};
+use crate::learn::LearnError;
 use crate::model::InputError;
-use crate::model::robot::Robot;
-use crate::model::state::Eta;
-use crate::plan::generator::{CycleRequest, Generated, GeneratorError, Trajectory};
 use crate::walk::sweep::{SweepSettings, sweep_direction};
-use crate::walk::{
-    Mode, Scenario, SkillBank, StepTiming, WalkError, WalkSummary, WalkingGenerator,
-};
-
-impl FromStr for Method {
-    type Err = InputError;
-
-    /// The JSON keys: `lc_kmp`, `vanilla_lmpc`, `lmpc_safe`, `nmpc_sqp`, `lqr_dcm`.
-    fn from_str(s: &str) -> Result<Method, InputError> {
-        Method::ALL
-            .into_iter()
-            .find(|m| m.key() == s)
-            .ok_or_else(|| {
-                InputError::field(
-                    "--generator",
-                    format!(
-                        "unknown generator {s:?}; expected one of lc_kmp, lqr_dcm, nmpc_sqp, vanilla_lmpc, lmpc_safe"
-                    ),
-                )
-            })
-    }
-}
+use crate::walk::{GeneratorSet, Mode, Scenario, WalkError, WalkSummary};
 
 /// The methods of the walking comparison, in table order: the three of Section VII-E2
 /// (Fig. 16: LQR-DCM [30], NMPC, LC-KMP) and the vanilla LMPC [43]. The paper's Fig. 16
@@ -85,96 +33,6 @@ pub const WALK_METHODS: [Method; 4] = [
 /// The scenarios of the walking comparison: the brake task and the robust task.
 pub const WALK_SCENARIOS: [&str; 2] = ["coman-brake", "coman-push"];
 
-/// Build a baseline for `robot` with its standard settings (the ones of `safegait compare`).
-pub fn build_baseline(method: Method, robot: &Robot) -> Result<Box<dyn Generator>, BaselineError> {
-    Ok(match method {
-        Method::LqrDcm => Box::new(LqrDcm::standard(robot)?),
-        Method::NmpcSqp => Box::new(Nmpc::new(robot, NmpcConfig::default())?),
-        Method::VanillaLmpc => Box::new(Lmpc::new(robot, LmpcConfig::vanilla())?),
-        Method::LmpcSafe => Box::new(Lmpc::new(robot, LmpcConfig::safe())?),
-        Method::LcKmp => {
-            return Err(InputError::new(
-                "LC-KMP walks through its SkillBank (one learned skill per step timing), not a baseline adapter",
-            )
-            .into());
-        }
-    })
-}
-
-fn timing_key(t: &StepTiming) -> (u64, u64) {
-    (
-        (t.step_time_s * 1e6).round() as u64,
-        t.double_support_ratio.to_bits(),
-    )
-}
-
-/// A baseline trajectory (plan frame) as the walk's [`Trajectory`].
-#[derive(Debug)]
-struct Wrapped(Arc<dyn super::Trajectory>);
-
-impl Trajectory for Wrapped {
-    fn eval(&self, t: f64) -> Eta {
-        self.0.eval(t)
-    }
-}
-
-/// A baseline [`Generator`] driving the walk (see the module documentation).
-pub struct BaselineWalking {
-    method: Method,
-    by_timing: BTreeMap<(u64, u64), Box<dyn Generator>>,
-}
-
-impl std::fmt::Debug for BaselineWalking {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BaselineWalking")
-            .field("method", &self.method)
-            .field("timings", &self.by_timing.len())
-            .finish()
-    }
-}
-
-impl BaselineWalking {
-    /// One `method` instance per step timing of `scenario`, for the scenario's robot.
-    pub fn for_scenario(method: Method, scenario: &Scenario) -> Result<Self, BaselineError> {
-        let mut by_timing = BTreeMap::new();
-        for timing in scenario.timings() {
-            let mut robot = scenario.robot.clone();
-            robot.step_time_s = timing.step_time_s;
-            robot.double_support_ratio = timing.double_support_ratio;
-            by_timing.insert(timing_key(&timing), build_baseline(method, &robot)?);
-        }
-        Ok(BaselineWalking { method, by_timing })
-    }
-
-    /// The method.
-    pub fn method(&self) -> Method {
-        self.method
-    }
-}
-
-impl WalkingGenerator for BaselineWalking {
-    fn name(&self) -> &str {
-        self.method.key()
-    }
-
-    fn plan(&self, req: &CycleRequest<'_>) -> Result<Generated, GeneratorError> {
-        let other = |e: BaselineError| GeneratorError::Other {
-            generator: self.method.key().to_string(),
-            message: e.to_string(),
-        };
-        let built;
-        let generator: &dyn Generator = match self.by_timing.get(&timing_key(&req.timing)) {
-            Some(g) => g.as_ref(),
-            None => {
-                built = build_baseline(self.method, req.robot).map_err(other)?;
-                built.as_ref()
-            }
-        };
-        let plan = generator.plan(&req.request).map_err(other)?;
-        Ok(Generated::new(Arc::new(Wrapped(plan.trajectory))))
-    }
-}
-
 /// Why a walking comparison could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum WalkCompareError {
@@ -183,7 +41,7 @@ pub enum WalkCompareError {
     Input(#[from] InputError),
     /// Learning LC-KMP's skills failed.
     #[error("learning the skill: {0}")]
-    Learn(#[from] Error),
+    Learn(#[from] LearnError),
     /// Building a baseline failed.
     #[error("{0}")]
     Baseline(#[from] BaselineError),
@@ -192,15 +50,17 @@ pub enum WalkCompareError {
     Walk(#[from] WalkError),
 }
 
-/// The walking generator of `method` for `scenario`: LC-KMP's [`SkillBank`] (skills
-/// learned here) or a [`BaselineWalking`].
-pub fn walking_generator(
+/// The generators of `method` for `scenario`: LC-KMP's skills (learned here) or one
+/// baseline instance per step timing.
+pub fn walking_generators(
     method: Method,
     scenario: &Scenario,
-) -> Result<Box<dyn WalkingGenerator>, WalkCompareError> {
+) -> Result<GeneratorSet, WalkCompareError> {
     Ok(match method {
-        Method::LcKmp => Box::new(SkillBank::learn(scenario)?),
-        m => Box::new(BaselineWalking::for_scenario(m, scenario)?),
+        Method::LcKmp => GeneratorSet::lc_kmp(scenario)?,
+        m => GeneratorSet::build(scenario, m.key(), |robot| {
+            build_baseline(m, robot).map_err(|e| WalkError::Generator(e.to_string()))
+        })?,
     })
 }
 
@@ -334,8 +194,8 @@ pub fn walk_method(
     mode: Mode,
     record: bool,
 ) -> Result<Result<crate::walk::WalkResult, String>, WalkCompareError> {
-    let generator = walking_generator(method, scenario)?;
-    match crate::walk::walk_with(scenario, generator.as_ref(), mode, record) {
+    let generator = walking_generators(method, scenario)?;
+    match crate::walk::walk_with(scenario, &generator, mode, record) {
         Ok(r) => Ok(Ok(r)),
         Err(WalkError::FirstPlan(e)) => Ok(Err(e.to_string())),
         Err(e) => Err(e.into()),
@@ -367,8 +227,8 @@ pub fn compare_walks(
     for scenario in scenarios {
         let mut rows = Vec::with_capacity(methods.len());
         for &method in methods {
-            let generator = walking_generator(method, scenario)?;
-            let mut row = match crate::walk::walk_with(scenario, generator.as_ref(), mode, false) {
+            let generator = walking_generators(method, scenario)?;
+            let mut row = match crate::walk::walk_with(scenario, &generator, mode, false) {
                 Ok(r) => WalkRow::from_summary(method, &r.summary),
                 Err(WalkError::FirstPlan(e)) => WalkRow::no_walk(method, e.to_string()),
                 Err(e) => return Err(e.into()),
@@ -378,7 +238,7 @@ pub fn compare_walks(
             {
                 let sweep = sweep_direction(
                     scenario,
-                    generator.as_ref(),
+                    &generator,
                     mode,
                     push.direction,
                     &push_sweep_settings(push.time_s),

@@ -1,0 +1,74 @@
+//! One request as the canonical-frame problem the planner solves: the request validated
+//! once ([`PlanRequest::validate`]), the frame of its support foot, its rows (Sections
+//! IV-V on the canonical footholds, built once per plan) and its desired points (Section VI).
+
+use crate::constraints::Constraints;
+use crate::constraints::diagnose;
+use crate::learn::Skill;
+use crate::model::{Eta, Footholds, PlanRequest, RequestError};
+
+use super::desired::{DesiredPoint, desired_points_with_heights};
+use super::error::PlanError;
+use super::frame::Frame;
+
+/// The canonical-frame problem of one request.
+pub(crate) struct Problem {
+    /// The footholds as requested (world frame).
+    pub(crate) world: Footholds,
+    pub(crate) frame: Frame,
+    /// The desired points in the canonical frame.
+    pub(crate) desired_c: [DesiredPoint; 4],
+    /// Their states, for the linear term.
+    pub(crate) desired_mu: [Eta; 4],
+    /// The rows in the canonical frame.
+    pub(crate) cons: Constraints,
+    /// The DCM shift (m) and rows of a projected initial state
+    /// ([`PlannerSettings::project_uncapturable_state`](super::PlannerSettings)).
+    pub(crate) projected: Option<(f64, Vec<String>)>,
+}
+
+impl Problem {
+    /// Validate `request` for the skill's robot and set up its canonical-frame problem. A
+    /// current state outside the rows at `t = 0` is refused (phase one), or, with
+    /// `project_state`, moved to the nearest capturable state.
+    pub(crate) fn new(
+        skill: &Skill,
+        request: &PlanRequest,
+        project_state: bool,
+    ) -> Result<Problem, PlanError> {
+        let robot = &skill.robot;
+        let valid = request.validate(robot).map_err(|e| match e {
+            RequestError::Reach(e) => PlanError::Infeasible(diagnose::from_reach(robot, e)),
+            RequestError::Input(e) => PlanError::Input(e),
+        })?;
+        let world = *valid.footholds();
+        let frame = Frame::of(&world);
+        let canon_f = frame.footholds_to_canonical(&world);
+        let mut canon_state = valid.initial_state().map(|s| frame.to_canonical(s));
+        let cons = Constraints::new(robot, &canon_f, skill.formulation.constraints.clone());
+        let mut projected = None;
+        if let Some(state) = &mut canon_state {
+            // Phase one: a state outside the rows at t = 0 cannot start any safe plan.
+            if let Err(e) = diagnose::check_state(&cons, state) {
+                match diagnose::nearest_capturable_state(&cons, state) {
+                    Some((near, shift, rows)) if project_state => {
+                        *state = near;
+                        projected = Some((shift, rows));
+                    }
+                    _ => return Err(PlanError::Infeasible(e)),
+                }
+            }
+        }
+        let desired_c =
+            desired_points_with_heights(robot, &canon_f, valid.heights(), canon_state.as_ref());
+        let desired_mu = desired_c.map(|d| d.eta);
+        Ok(Problem {
+            world,
+            frame,
+            desired_c,
+            desired_mu,
+            cons,
+            projected,
+        })
+    }
+}
