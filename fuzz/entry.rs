@@ -43,7 +43,7 @@ pub fn footholds_toml(data: &[u8]) {
                 .expect("accepted footholds must round-trip");
             assert_eq!(again, f);
             let robot = safegait::Robot::walker2();
-            if let Err(i) = safegait::diagnose::check_reach(&robot, &f) {
+            if let Err(i) = safegait::constraints::diagnose::check_reach(&robot, &f) {
                 let _ = i.to_string();
             }
             let _ = f.check_reachable(&robot);
