@@ -20,7 +20,8 @@
 use crate::constraints::{Family, Row};
 use crate::learn::kmp::{eta_from_basis, row_from_basis};
 use crate::learn::skill::{ConstraintTimes, Skill};
-use crate::plan::{PlanError, PlanRequest, PlannerSettings, Problem};
+use crate::plan::problem::Problem;
+use crate::plan::{PlanError, PlanRequest, PlannerSettings};
 use crate::qp::{ActiveSetSolver, QpError, solve_reference};
 use nalgebra::DMatrix;
 

@@ -11,4 +11,4 @@ pub mod reference;
 pub mod skill;
 
 pub use error::LearnError;
-pub use skill::{ConstraintTimes, Formulation, LearnConfig, Skill, ViaMode};
+pub use skill::{ConstraintTimes, Formulation, LearnConfig, Skill, SkillBuilder, ViaMode};

@@ -188,6 +188,26 @@ pub struct Skill {
 }
 
 impl Skill {
+    /// How to learn a skill for `robot`: by default from the shipped Walker2
+    /// demonstrations with the default formulation.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), safegait::Error> {
+    /// use safegait::prelude::*;
+    /// let skill = Skill::builder(Robot::walker2()).learn()?;
+    /// assert_eq!(skill.robot().name, "walker2");
+    /// # Ok(()) }
+    /// ```
+    pub fn builder(robot: Robot) -> SkillBuilder {
+        SkillBuilder {
+            robot,
+            demos: None,
+            source: None,
+            formulation: Formulation::safegait(),
+            config: LearnConfig::default(),
+        }
+    }
+
     /// Learn a skill for `robot` from `demos` recorded on `source` (scaled by Remark 3
     /// when the two differ).
     pub fn learn(
@@ -459,6 +479,88 @@ impl Skill {
     }
 }
 
+/// How a skill is learned: the robot, the demonstrations and the robot they were recorded
+/// on, the formulation and the learning settings ([`Skill::builder`]).
+///
+/// Defaults: the shipped Walker2 demonstrations (scaled to the robot by Remark 3 when it is
+/// another), the default formulation ([`Formulation::safegait`]) and [`LearnConfig`]'s
+/// defaults.
+#[derive(Debug, Clone)]
+pub struct SkillBuilder {
+    robot: Robot,
+    demos: Option<DemoSet>,
+    source: Option<Robot>,
+    formulation: Formulation,
+    config: LearnConfig,
+}
+
+impl SkillBuilder {
+    /// Learn from `demos` (by default recorded on the built-in robot the set names).
+    pub fn demos(mut self, demos: DemoSet) -> Self {
+        self.demos = Some(demos);
+        self
+    }
+
+    /// The robot the demonstrations were recorded on (Remark 3 scales them to the robot
+    /// when the two differ).
+    pub fn source_robot(mut self, source: Robot) -> Self {
+        self.source = Some(source);
+        self
+    }
+
+    /// The LC-KMP formulation (default [`Formulation::safegait`]).
+    pub fn formulation(mut self, formulation: Formulation) -> Self {
+        self.formulation = formulation;
+        self
+    }
+
+    /// Learning settings (GMM, KMP, grids).
+    pub fn config(mut self, config: LearnConfig) -> Self {
+        self.config = config;
+        self
+    }
+
+    /// Number of GMM components (default 8).
+    pub fn components(mut self, components: usize) -> Self {
+        self.config.gmm.components = components;
+        self
+    }
+
+    /// The demonstrations and their source robot as they will be learned from.
+    pub fn resolved_demos(&self) -> Result<(DemoSet, Robot), LearnError> {
+        let demos = match &self.demos {
+            Some(d) => d.clone(),
+            None => crate::demos::default_walker2_set()?,
+        };
+        let source = match &self.source {
+            Some(r) => r.clone(),
+            None => Robot::resolve_builtin(&demos.source_robot).map_err(|e| {
+                InputError::field(
+                    "source_robot",
+                    format!(
+                        "the demonstrations were recorded on {:?}, not a built-in robot: give the robot they were recorded on ({})",
+                        demos.source_robot, e.message
+                    ),
+                )
+            })?,
+        };
+        Ok((demos, source))
+    }
+
+    /// Learn the skill ([`Skill::learn`]); it is shared by the planners made from it.
+    pub fn learn(self) -> Result<Arc<Skill>, LearnError> {
+        let (demos, source) = self.resolved_demos()?;
+        Skill::learn(
+            &self.robot,
+            &demos,
+            &source,
+            &self.config,
+            &self.formulation,
+        )
+        .map(Arc::new)
+    }
+}
+
 /// Largest magnitude of a demonstrated state value (m, m/s, m/s^2) a skill accepts: far
 /// beyond any walking CoM, small enough that the GMM's sums of squares cannot overflow.
 pub const MAX_STATE_MAGNITUDE: f64 = 1e6;
@@ -612,15 +714,6 @@ fn nearest(times: &[f64], t: f64) -> usize {
 
 /// The default Walker2 skill (shipped demonstrations, `safegait` formulation) for unit tests.
 #[cfg(test)]
-pub(crate) fn test_skill() -> Skill {
-    let robot = Robot::walker2();
-    let set = crate::demos::default_walker2_set().expect("built-in demonstrations");
-    Skill::learn(
-        &robot,
-        &set,
-        &robot,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
-    )
-    .expect("skill")
+pub(crate) fn test_skill() -> Arc<Skill> {
+    Skill::builder(Robot::walker2()).learn().expect("skill")
 }

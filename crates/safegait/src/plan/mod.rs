@@ -14,12 +14,11 @@ pub mod frame;
 pub mod generator;
 mod lckmp;
 mod planner;
-mod problem;
-mod two_step;
-pub(crate) use problem::Problem;
+pub(crate) mod problem;
 mod report;
 mod scan;
 mod settings;
+mod two_step;
 pub mod verify;
 
 pub use desired::{DesiredPoint, desired_points, desired_points_with_heights, desired_times};

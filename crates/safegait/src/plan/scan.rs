@@ -538,7 +538,7 @@ mod tests {
     use crate::util::rng::Rng;
 
     /// The default skill, the rows of `task` and the skill's plan of it.
-    fn task_problem(task: Task) -> (Skill, Constraints, Plan) {
+    fn task_problem(task: Task) -> (std::sync::Arc<Skill>, Constraints, Plan) {
         let skill = crate::learn::skill::test_skill();
         let robot = &skill.robot;
         let footholds = task.footholds(robot);

@@ -4,11 +4,11 @@
 use super::figure::Item;
 use super::plan_plots;
 use super::plots::{self, labels};
-use crate::Task;
 use crate::learn::skill::Skill;
+use crate::model::Task;
 use crate::plan::{Plan, PlanRequest};
 
-fn skill() -> Skill {
+fn skill() -> std::sync::Arc<Skill> {
     crate::learn::skill::test_skill()
 }
 
@@ -187,6 +187,7 @@ fn plots_are_deterministic() {
 fn non_finite_samples_are_skipped() {
     let mut skill = skill();
     let mut plan = plan(&skill, false);
+    let skill = std::sync::Arc::get_mut(&mut skill).expect("the only handle on the skill");
     // NaN and infinity in a few samples, a whole state, demos and a GMM component.
     let n = plan.samples.len();
     plan.samples[10][0] = f64::NAN;
