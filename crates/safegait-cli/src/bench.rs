@@ -52,7 +52,7 @@ fn row(name: &str, s: &Summary) -> String {
 }
 
 fn print_series(b: &ReplanBench) {
-    println!(
+    outln!(
         "\n{} replans, {} ({} plans, {} failed verification; medians: {} rows, {} active, {} iterations, {} grid-time evaluations)",
         b.task,
         if b.warm { "warm-started" } else { "cold" },
@@ -63,16 +63,17 @@ fn print_series(b: &ReplanBench) {
         b.iterations_median,
         b.evaluations_median
     );
-    println!("| stage (ms) | median | p95 | p99 | max |\n|---|---|---|---|---|");
-    println!("{}", row("whole replan", &b.replan_ms));
-    println!("{}", row("assembly", &b.stages.assembly));
-    println!("{}", row("QP", &b.stages.qp));
-    println!("{}", row("row generation", &b.stages.generation));
-    println!("{}", row("verification", &b.stages.verification));
-    println!("{}", row("evaluation at 1 kHz", &b.stages.evaluation));
-    println!(
+    outln!("| stage (ms) | median | p95 | p99 | max |\n|---|---|---|---|---|");
+    outln!("{}", row("whole replan", &b.replan_ms));
+    outln!("{}", row("assembly", &b.stages.assembly));
+    outln!("{}", row("QP", &b.stages.qp));
+    outln!("{}", row("row generation", &b.stages.generation));
+    outln!("{}", row("verification", &b.stages.verification));
+    outln!("{}", row("evaluation at 1 kHz", &b.stages.evaluation));
+    outln!(
         "first tenth median {:.3} ms, last tenth median {:.3} ms",
-        b.first_tenth_median_ms, b.last_tenth_median_ms
+        b.first_tenth_median_ms,
+        b.last_tenth_median_ms
     );
 }
 
@@ -128,19 +129,23 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             "scaling": scaling,
             "growth_exponents": exponents,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(0);
     }
-    println!("machine: {}", machine());
-    println!(
+    outln!("machine: {}", machine());
+    outln!(
         "learn (GMM + GMR + basis + Hessian factor + tables), {} learns: median {:.1} ms, p95 {:.1} ms, max {:.1} ms",
-        learn.whole.n, learn.whole.median, learn.whole.p95, learn.whole.max
+        learn.whole.n,
+        learn.whole.median,
+        learn.whole.p95,
+        learn.whole.max
     );
-    println!(
+    outln!(
         "  of which GMM + GMR: median {:.1} ms; per-skill precompute: median {:.1} ms",
-        learn.gmm_gmr.median, learn.precompute.median
+        learn.gmm_gmr.median,
+        learn.precompute.median
     );
-    println!(
+    outln!(
         "skill memory: {:.2} MiB, QP variables: {}",
         skill.memory_bytes() as f64 / (1024.0 * 1024.0),
         skill.variables()
@@ -149,7 +154,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
         print_series(b);
     }
     if let Some(w) = &task2_warm {
-        println!(
+        outln!(
             "\nstraightforward path (Task 2, every row at every 1 ms time = {} rows, cold active set), {} requests: median {:.1} ms ({:.0}x the warm fast path); fast vs straightforward: max CoM difference {:.2e} m, {} requests with a different active set",
             straight.rows,
             straight.requests,
@@ -160,11 +165,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
         );
     }
     if !scaling.is_empty() {
-        println!(
+        outln!(
             "\nscaling (Task 2, warm replans)\n| grid points | demos | variables | learn median (ms) | replan median (ms) | replan p95 (ms) | skill memory (MiB) |\n|---|---|---|---|---|---|---|"
         );
         for p in &scaling {
-            println!(
+            outln!(
                 "| {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.2} |",
                 p.grid_points,
                 p.demonstrations,
@@ -175,7 +180,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
                 p.skill_bytes as f64 / 1048576.0
             );
         }
-        println!("growth exponents (log-log slope): {exponents}");
+        outln!("growth exponents (log-log slope): {exponents}");
     }
     Ok(0)
 }

@@ -21,10 +21,10 @@ pub struct SkillArgs {
     /// Walker2 set (the same as data/walker2), scaled to the robot when it differs.
     #[arg(long, value_name = "DIR")]
     pub demos: Option<PathBuf>,
-    /// LC-KMP formulation: `safegait` (default; meets every criterion, see README method
-    /// notes) or `paper` (Sections IV-VI as written).
-    #[arg(long, default_value = "safegait", value_name = "NAME")]
-    pub formulation: String,
+    /// LC-KMP formulation: `safegait` (the default; meets every criterion, see
+    /// docs/method.md section 7) or `paper` (Sections IV-VI as written).
+    #[arg(long, value_name = "NAME")]
+    pub formulation: Option<String>,
     /// Number of GMM components.
     #[arg(long, default_value_t = 8)]
     pub components: usize,
@@ -36,13 +36,11 @@ impl SkillArgs {
     }
 
     pub fn formulation(&self) -> anyhow::Result<Formulation> {
-        Formulation::by_name(&self.formulation).ok_or_else(|| {
+        let name = self.formulation.as_deref().unwrap_or("safegait");
+        Formulation::by_name(name).ok_or_else(|| {
             anyhow::Error::new(safegait::InputError::field(
                 "--formulation",
-                format!(
-                    "unknown formulation {:?}; expected safegait or paper",
-                    self.formulation
-                ),
+                format!("unknown formulation {name:?}; expected safegait or paper"),
             ))
         })
     }
@@ -105,7 +103,7 @@ pub fn write_outputs(
 ) -> anyhow::Result<()> {
     out.write(dir)?;
     if !json {
-        println!(
+        outln!(
             "wrote {} files to {}: {}",
             out.names().len(),
             dir.display(),

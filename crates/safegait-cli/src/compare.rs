@@ -81,9 +81,9 @@ pub fn run(args: CompareArgs) -> anyhow::Result<u8> {
     let json = cmp.json();
     let markdown = cmp.markdown();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
-        print!("{markdown}");
+        out!("{markdown}");
     }
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
@@ -109,9 +109,9 @@ fn run_walk(args: &CompareArgs) -> anyhow::Result<u8> {
     let json = cmp.json();
     let markdown = cmp.markdown();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json)?);
+        outln!("{}", serde_json::to_string_pretty(&json)?);
     } else {
-        print!("{markdown}");
+        out!("{markdown}");
     }
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();

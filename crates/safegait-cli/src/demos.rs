@@ -31,7 +31,7 @@ pub fn run(args: DemosArgs) -> anyhow::Result<u8> {
     cfg.seed = args.seed;
     let set = generate(&cfg)?;
     set.write_dir(&args.out)?;
-    println!(
+    outln!(
         "wrote {} demonstrations of {} (T = {} s) to {}",
         set.demos.len(),
         robot.name,

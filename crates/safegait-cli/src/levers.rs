@@ -30,14 +30,27 @@ pub fn run(args: LeversArgs) -> anyhow::Result<u8> {
             .map(|t| t.parse())
             .collect::<Result<_, _>>()?
     };
-    let rows = study::run(&robot, &set, &source, &tasks, &Levers::all_combinations())?;
+    // Every combination, or only the one the given formulation is made of.
+    let combos = match &args.skill.formulation {
+        None => Levers::all_combinations(),
+        Some(_) => {
+            let f = args.skill.formulation()?;
+            vec![Levers::of(&f).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "formulation {:?} is not a combination of the levers",
+                    f.name
+                )
+            })?]
+        }
+    };
+    let rows = study::run(&robot, &set, &source, &tasks, &combos)?;
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({ "rows": rows }))?
         );
     } else {
-        print!("{}", study::markdown(&rows));
+        out!("{}", study::markdown(&rows));
     }
     Ok(0)
 }

@@ -1,5 +1,20 @@
 //! The `safegait` command-line tool: safe 3-D walking by constrained imitation learning.
 
+/// `println!` on stdout that keeps going quietly once stdout is closed (a pager or `head`
+/// quit early): the rest of the output is dropped, the work (and any `--out` files) still
+/// completes, and the exit code is that of the work. Other write errors end the program with
+/// exit code 2.
+macro_rules! outln {
+    ($($arg:tt)*) => { $crate::stdout::line(format_args!($($arg)*)) };
+}
+
+/// `print!` with the behaviour of [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::stdout::text(format_args!($($arg)*)) };
+}
+
+mod stdout;
+
 mod bench;
 mod common;
 mod compare;
@@ -27,10 +42,14 @@ pub const EXIT_UNSAFE: u8 = 3;
 and plans two-step centre-of-mass trajectories that keep the robot able to stop: the DCM stays in the one-step capture \
 region during the first step and in the zero-step region (the next foot) during the second, with height, omega-viability, \
 friction and CoP constraints, all checked on a 1 ms grid.\n\n\
-Quick start:\n  safegait plan --task task2 --out out      plan the paper's 3-D task, write CSV + SVG plots\n  \
-safegait plan --task task1 --json          one JSON object with the measured errors and violations\n  \
-safegait plan --footholds my.toml          your own footholds (see README, 'File formats')\n  \
-safegait plan --task task2 --formulation paper --allow-unsafe   the paper's formulation as written, for comparison\n\n\
+Quick start:\n  \
+safegait walk --out out                    walk the built-in `stairs` scenario (the main job): CSV, JSON, SVG plots\n  \
+safegait walk stone --json                 another built-in scenario, one JSON object on stdout\n  \
+safegait walk my.toml                      your scenario (docs/scenarios.md)\n  \
+safegait plan --task task2 --out out       one two-step plan on the paper's 3-D task, CSV + SVG plots\n  \
+safegait plan --footholds my.toml --json   your own footholds (README, 'File formats')\n  \
+safegait push-sweep coman-push             the largest push a walk survives, per direction\n  \
+safegait compare --task task2              LC-KMP against the paper's baselines\n\n\
 Units: metres, seconds, radians; world frame x forward, y left, z up.\n\
 Exit codes: 0 success, 2 bad input / impossible or infeasible request, 3 plan violates a safety constraint."
 )]
@@ -54,7 +73,8 @@ enum Command {
     Demos(demos::DemosArgs),
     /// Latency of learning and replanning per stage, warm and cold, and how it scales.
     Bench(bench::BenchArgs),
-    /// Measure the levers L1-L4 of docs/method.md section 7 (every combination, both tasks).
+    /// Measure the levers L1-L4 of docs/method.md section 7: all 16 combinations on both
+    /// tasks, or with --formulation only that formulation's.
     Levers(levers::LeversArgs),
 }
 

@@ -83,9 +83,9 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
     };
     let report_json = json_report(&plan, task, &robot.name);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report_json)?);
+        outln!("{}", serde_json::to_string_pretty(&report_json)?);
     } else {
-        print!("{}", plan.report);
+        out!("{}", plan.report);
         print_paper_comparison(&plan, task);
     }
     if unsafe_plan && !args.allow_unsafe {
@@ -145,17 +145,23 @@ fn print_paper_comparison(plan: &Plan, task: Option<Task>) {
         Task::Task2 => ([0.0219, 0.0167], [0.0169, 0.0095]),
     };
     let d = &plan.report.dcm_error_second_step_m;
-    println!(
+    outln!(
         "DCM error over the second step vs paper Tables III/IV ({}):",
         task.name()
     );
-    println!("                 ours x   paper x   ours y   paper y");
-    println!(
+    outln!("                 ours x   paper x   ours y   paper y");
+    outln!(
         "  max (m)        {:.4}   {:.4}    {:.4}   {:.4}",
-        d.max[0], pmax[0], d.max[1], pmax[1]
+        d.max[0],
+        pmax[0],
+        d.max[1],
+        pmax[1]
     );
-    println!(
+    outln!(
         "  mean (m)       {:.4}   {:.4}    {:.4}   {:.4}",
-        d.mean[0], pmean[0], d.mean[1], pmean[1]
+        d.mean[0],
+        pmean[0],
+        d.mean[1],
+        pmean[1]
     );
 }

@@ -196,13 +196,17 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         "directions": serde_json::Value::Object(dirs),
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!(
+        outln!(
             "push sweep: {} ({}, {} kg), push at t = {:.3} s, bracket {} N s",
-            scenario.name, scenario.robot.name, mass, time, args.tolerance
+            scenario.name,
+            scenario.robot.name,
+            mass,
+            time,
+            args.tolerance
         );
-        println!("direction   closed loop          open loop");
+        outln!("direction   closed loop          open loop");
         for &d in &directions {
             let get = |m: Mode| {
                 results
@@ -212,7 +216,7 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
                     .unwrap_or(f64::NAN)
             };
             let (c, o) = (get(Mode::ClosedLoop), get(Mode::OpenLoop));
-            println!(
+            outln!(
                 "{:<10}  {:>6.2} N s ({:.3} m/s)  {:>6.2} N s ({:.3} m/s)",
                 d.name(),
                 c,

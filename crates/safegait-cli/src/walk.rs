@@ -63,12 +63,13 @@ pub fn json_report(scenario: &Scenario, result: &WalkResult) -> serde_json::Valu
 
 fn print_summary(scenario: &Scenario, r: &WalkResult) {
     let s = &r.summary;
-    println!(
+    outln!(
         "scenario               {} ({})",
-        s.scenario, scenario.description
+        s.scenario,
+        scenario.description
     );
-    println!("generator              {}", s.generator);
-    println!(
+    outln!("generator              {}", s.generator);
+    outln!(
         "robot                  {} ({} skill{}, learned in {:.0} ms), {}",
         s.robot,
         s.skills,
@@ -77,45 +78,53 @@ fn print_summary(scenario: &Scenario, r: &WalkResult) {
         s.mode.name().replace('_', " ")
     );
     match (s.fell, s.stopped) {
-        (true, _) => println!(
+        (true, _) => outln!(
             "result                 FELL at t = {:.3} s: {}",
             s.fall_time_s.unwrap_or(f64::NAN),
             s.fall_reason.as_deref().unwrap_or("?")
         ),
-        (false, true) => println!(
+        (false, true) => outln!(
             "result                 stopped on one foot at t = {:.3} s (speed {:.2e} m/s)",
             s.stop_time_s.unwrap_or(f64::NAN),
             s.final_speed_mps
         ),
-        (false, false) => println!(
+        (false, false) => outln!(
             "result                 did not stop within the hold time (speed {:.3e} m/s at t = {:.3} s)",
-            s.final_speed_mps, s.duration_s
+            s.final_speed_mps,
+            s.duration_s
         ),
     }
-    println!(
+    outln!(
         "steps / plans          {} touchdowns, {} plans (median {:.1} ms, max {:.1} ms)",
-        s.steps, s.plans, s.plan_ms.median, s.plan_ms.max
+        s.steps,
+        s.plans,
+        s.plan_ms.median,
+        s.plan_ms.max
     );
-    println!("violation (grid t_n)   {:.3e}", s.violation_max_grid);
-    println!("violation (1 ms grid)  {:.3e}", s.violation_max_dense);
-    println!(
+    outln!("violation (grid t_n)   {:.3e}", s.violation_max_grid);
+    outln!("violation (1 ms grid)  {:.3e}", s.violation_max_dense);
+    outln!(
         "CoP outside support    {:.3e} m (plans, eq. 7)",
         s.cop_outside_support_max_m
     );
-    println!(
+    outln!(
         "desired-point error    {:.3e} m (max over plans)",
         s.desired_point_error_max_m
     );
-    println!(
+    outln!(
         "plan joins             position {:.2e} m, velocity {:.2e} m/s, acceleration {:.2e} m/s^2",
-        s.joins.position_m, s.joins.velocity_mps, s.joins.acceleration_mps2
+        s.joins.position_m,
+        s.joins.velocity_mps,
+        s.joins.acceleration_mps2
     );
-    println!(
+    outln!(
         "tracking               CoM error max {:.2e} m, DCM outside plan bounds {:.2e} m, CoP clamped by up to {:.3e} m",
-        s.com_tracking_error_max_m, s.dcm_outside_plan_bounds_max_m, s.cop_saturation_max_m
+        s.com_tracking_error_max_m,
+        s.dcm_outside_plan_bounds_max_m,
+        s.cop_saturation_max_m
     );
     for p in &s.pushes {
-        println!(
+        outln!(
             "push                   t = {:.3} s, {}, dv = ({:.3}, {:.3}) m/s{}",
             p.time_s,
             p.direction,
@@ -127,12 +136,15 @@ fn print_summary(scenario: &Scenario, r: &WalkResult) {
         );
     }
     if let Some(b) = s.brake_time_s {
-        println!("brake                  t = {b:.3} s");
+        outln!("brake                  t = {b:.3} s");
     }
     for e in &s.replan_events {
-        println!(
+        outln!(
             "replan (cycle {}, t = {:.3} s) {}: {}",
-            e.cycle, e.time_s, e.kind, e.message
+            e.cycle,
+            e.time_s,
+            e.kind,
+            e.message
         );
     }
 }
@@ -162,7 +174,7 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
     };
     let report = json_report(&scenario, &result);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_summary(&scenario, &result);
     }

@@ -47,6 +47,18 @@ impl Levers {
             .collect()
     }
 
+    /// The combination a formulation is made of, if it is one of the 16 (names aside):
+    /// `none` for [`Formulation::paper`], all four for [`Formulation::safegait`].
+    pub fn of(formulation: &Formulation) -> Option<Levers> {
+        Self::all_combinations().into_iter().find(|l| {
+            let f = l.formulation();
+            Formulation {
+                name: formulation.name.clone(),
+                ..f
+            } == *formulation
+        })
+    }
+
     /// Short name such as `L1+L3` or `none`.
     pub fn name(&self) -> String {
         let mut parts = Vec::new();

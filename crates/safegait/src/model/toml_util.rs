@@ -30,9 +30,16 @@ pub fn parse_toml<T: DeserializeOwned>(text: &str, path: Option<&Path>) -> Resul
         if msg.is_empty() {
             msg = e.to_string();
         }
+        // Messages that do not name the key themselves get the key of the line they are on
+        // (`support = "middle"`: an unknown variant of the field `support`).
+        let names_key = msg.starts_with("unknown field") || msg.starts_with("missing field");
         let mut err = InputError::new(msg);
         if let Some(span) = e.span() {
-            err = err.at_line(line_of_offset(text, span.start));
+            let line = line_of_offset(text, span.start);
+            err = err.at_line(line);
+            if !names_key && let Some(key) = key_path_at_line(text, line) {
+                err = err.with_field(key);
+            }
         }
         if let Some(p) = path {
             err = err.in_file(p);
@@ -84,6 +91,38 @@ pub fn key_line(text: &str, table: &str, occurrence: usize, key: &str) -> Option
     None
 }
 
+/// The key path (`support`, `foot.x_min_m`, `steps[1].length_m`) assigned on 1-based `line`
+/// of `text`, or on the nearest line above it that assigns one (a value that spans lines);
+/// `None` when the line is not inside an assignment.
+pub fn key_path_at_line(text: &str, line: usize) -> Option<String> {
+    let mut table = String::new();
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    let mut key = None;
+    for raw in text.lines().take(line) {
+        let l = raw.trim();
+        if let Some(h) = l.strip_prefix("[[") {
+            let name = h.split("]]").next().unwrap_or("").trim().to_string();
+            let n = counts.entry(name.clone()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+            key = None;
+        } else if let Some(h) = l.strip_prefix('[') {
+            table = h.split(']').next().unwrap_or("").trim().to_string();
+            key = None;
+        } else if !l.starts_with('#')
+            && let Some((lhs, _)) = l.split_once('=')
+        {
+            key = Some(lhs.trim().trim_matches('"').to_string());
+        }
+    }
+    let key = key?;
+    Some(if table.is_empty() {
+        key
+    } else {
+        format!("{table}.{key}")
+    })
+}
+
 /// Locate an [`InputError`] about `table.key` in `text` (adds the line when found).
 pub fn locate(
     err: InputError,
@@ -109,6 +148,15 @@ mod tests {
         assert_eq!(key_line(text, "foot", 0, "x_min_m"), Some(3));
         assert_eq!(key_line(text, "step", 1, "x"), Some(8));
         assert_eq!(key_line(text, "foot", 0, "nope"), None);
+    }
+
+    #[test]
+    fn key_paths_of_lines() {
+        let text = "a = 1\n[foot]\nx = [\n 1,\n]\n[[steps]]\nn = 1\n[[steps]]\nn = 2\n";
+        assert_eq!(key_path_at_line(text, 1).as_deref(), Some("a"));
+        assert_eq!(key_path_at_line(text, 4).as_deref(), Some("foot.x"));
+        assert_eq!(key_path_at_line(text, 10).as_deref(), Some("steps[1].n"));
+        assert_eq!(key_path_at_line(text, 2), None);
     }
 
     #[test]
