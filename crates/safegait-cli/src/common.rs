@@ -118,3 +118,16 @@ pub fn as_flag(mut e: safegait::InputError, flag: &str) -> safegait::InputError 
     e.field = Some(flag.to_string());
     e
 }
+
+/// A scenario error about a value given on the command line (`overrides.robot`) names the
+/// flag that gave it (`--robot`).
+pub fn override_flags(mut e: safegait::InputError) -> safegait::InputError {
+    if let Some(f) = e
+        .field
+        .as_deref()
+        .and_then(|f| f.strip_prefix("overrides."))
+    {
+        e.field = Some(format!("--{f}"));
+    }
+    e
+}

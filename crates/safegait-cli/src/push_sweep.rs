@@ -84,7 +84,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         demos: None,
         formulation: args.formulation.clone(),
     };
-    let scenario = Scenario::resolve(&args.scenario, &overrides)?;
+    let scenario =
+        Scenario::resolve(&args.scenario, &overrides).map_err(crate::common::override_flags)?;
     let mass = scenario.mass_kg.ok_or_else(|| {
         anyhow::Error::new(
             safegait::InputError::field(

@@ -159,7 +159,8 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         .generator
         .parse()
         .map_err(|e| crate::common::as_flag(e, "--generator"))?;
-    let scenario = Scenario::resolve(&args.scenario, &overrides)?;
+    let scenario =
+        Scenario::resolve(&args.scenario, &overrides).map_err(crate::common::override_flags)?;
     let mode = if args.open_loop {
         Mode::OpenLoop
     } else {

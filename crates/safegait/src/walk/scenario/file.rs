@@ -1,0 +1,225 @@
+//! The scenario file's tables as TOML gives them, and the located checks of their values.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::model::InputError;
+use crate::model::robot::Side;
+use crate::model::toml_util::key_line;
+
+use super::super::footsteps::StepTiming;
+use super::TICK_S;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ScenarioFile {
+    pub(super) name: Option<String>,
+    pub(super) description: Option<String>,
+    pub(super) robot: Option<String>,
+    pub(super) mass_kg: Option<f64>,
+    pub(super) skill: Option<SkillTable>,
+    pub(super) start: Option<StartTable>,
+    pub(super) timing: Option<TimingTable>,
+    #[serde(default)]
+    pub(super) steps: Vec<StepsTable>,
+    #[serde(default)]
+    pub(super) height: Vec<HeightTable>,
+    #[serde(default)]
+    pub(super) push: Vec<PushTable>,
+    pub(super) brake: Option<BrakeTable>,
+    pub(super) controller: Option<ControllerTable>,
+    pub(super) simulation: Option<SimulationTable>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SkillTable {
+    pub(super) demos: Option<String>,
+    pub(super) source_robot: Option<String>,
+    pub(super) formulation: Option<String>,
+    pub(super) components: Option<usize>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StartTable {
+    pub(super) support: Option<Side>,
+    pub(super) position_m: Option<[f64; 3]>,
+    pub(super) width_m: Option<f64>,
+    pub(super) state: Option<String>,
+    pub(super) weight_shift_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct TimingTable {
+    pub(super) step_time_s: Option<f64>,
+    pub(super) double_support_ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StepsTable {
+    pub(super) kind: String,
+    pub(super) count: Option<usize>,
+    pub(super) length_m: Option<f64>,
+    pub(super) width_m: Option<f64>,
+    pub(super) rise_m: Option<f64>,
+    pub(super) run_m: Option<f64>,
+    pub(super) heights_m: Option<Vec<f64>>,
+    pub(super) x: Option<f64>,
+    pub(super) y: Option<f64>,
+    pub(super) z: Option<f64>,
+    pub(super) side: Option<Side>,
+    pub(super) step_time_s: Option<f64>,
+    pub(super) double_support_ratio: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct HeightTable {
+    pub(super) from_step: usize,
+    pub(super) dz_m: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct PushTable {
+    pub(super) time_s: f64,
+    #[serde(rename = "impulse_Ns")]
+    pub(super) impulse_ns: Option<f64>,
+    pub(super) velocity_mps: Option<f64>,
+    pub(super) direction: Option<String>,
+    pub(super) direction_deg: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct BrakeTable {
+    pub(super) time_s: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ControllerTable {
+    pub(super) dcm_gain_per_s: Option<f64>,
+    pub(super) height_kp_per_s2: Option<f64>,
+    pub(super) height_kd_per_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct SimulationTable {
+    pub(super) capture_steps: Option<usize>,
+    pub(super) stop_speed_mps: Option<f64>,
+    pub(super) max_hold_s: Option<f64>,
+}
+
+/// Locates errors in the scenario text.
+pub(super) struct Loc<'a> {
+    pub(super) text: &'a str,
+    pub(super) path: &'a Path,
+}
+
+impl Loc<'_> {
+    /// An error about `key` in table `table` (occurrence `occ` of an array of tables); the
+    /// field is `table[occ].key` (or `table.key`, or `key` at the root).
+    pub(super) fn err(
+        &self,
+        table: &str,
+        occ: Option<usize>,
+        key: &str,
+        msg: impl Into<String>,
+    ) -> InputError {
+        let field = match (table.is_empty(), occ) {
+            (true, _) => key.to_string(),
+            (false, Some(i)) => format!("{table}[{i}].{key}"),
+            (false, None) => format!("{table}.{key}"),
+        };
+        let mut e = InputError::field(field, msg).in_file(self.path);
+        let line = key_line(self.text, table, occ.unwrap_or(0), key)
+            .or_else(|| key_line(self.text, table, occ.unwrap_or(0), "kind"));
+        if let Some(l) = line {
+            e = e.at_line(l);
+        }
+        e
+    }
+}
+
+pub(super) fn finite_positive(
+    loc: &Loc,
+    table: &str,
+    occ: Option<usize>,
+    key: &str,
+    v: f64,
+) -> Result<f64, InputError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(loc.err(
+            table,
+            occ,
+            key,
+            format!("must be a positive number, got {v}"),
+        ))
+    }
+}
+
+pub(super) fn finite(
+    loc: &Loc,
+    table: &str,
+    occ: Option<usize>,
+    key: &str,
+    v: f64,
+) -> Result<f64, InputError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(loc.err(table, occ, key, format!("must be finite, got {v}")))
+    }
+}
+
+pub(super) fn check_timing(
+    loc: &Loc,
+    table: &str,
+    occ: Option<usize>,
+    t: Option<f64>,
+    r: Option<f64>,
+    default: StepTiming,
+) -> Result<StepTiming, InputError> {
+    let step_time_s = match t {
+        Some(t) => {
+            let t = finite_positive(loc, table, occ, "step_time_s", t)?;
+            let ms = t / TICK_S;
+            if (ms - ms.round()).abs() > 1e-6 || ms.round() < 10.0 {
+                return Err(loc.err(
+                    table,
+                    occ,
+                    "step_time_s",
+                    format!(
+                        "must be a whole number of milliseconds (the simulation runs at 1 kHz) and at least 0.01 s, got {t}"
+                    ),
+                ));
+            }
+            ms.round() * TICK_S
+        }
+        None => default.step_time_s,
+    };
+    let double_support_ratio = match r {
+        Some(r) if r.is_finite() && r > 0.0 && r < 1.0 => r,
+        Some(r) => {
+            return Err(loc.err(
+                table,
+                occ,
+                "double_support_ratio",
+                format!("must lie strictly between 0 and 1 (T_d / T, eq. 18), got {r}"),
+            ));
+        }
+        None => default.double_support_ratio,
+    };
+    Ok(StepTiming {
+        step_time_s,
+        double_support_ratio,
+    })
+}

@@ -1,0 +1,460 @@
+//! Where the feet go: `[start]`, `[timing]`, `[[steps]]` segments and `[[height]]` changes,
+//! into the walk's footholds, each checked against the robot's reach.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::model::InputError;
+use crate::model::footholds::Footholds;
+use crate::model::robot::{Robot, Side};
+
+use super::super::footsteps::{Foothold, Segment, StepTiming, generate};
+use super::file::{
+    Loc, ScenarioFile, StartTable, StepsTable, check_timing, finite, finite_positive,
+};
+use super::{StartState, TICK_S};
+
+/// The walk's default step timing: `[timing]`, else the robot's.
+pub(super) fn default_timing(
+    file: &ScenarioFile,
+    loc: &Loc,
+    robot: &Robot,
+    path: &Path,
+) -> Result<StepTiming, InputError> {
+    // Timing.
+    let robot_timing = StepTiming {
+        step_time_s: robot.step_time_s,
+        double_support_ratio: robot.double_support_ratio,
+    };
+    let tt = file.timing.clone().unwrap_or_default();
+    let default_timing = check_timing(
+        &loc,
+        "timing",
+        None,
+        tt.step_time_s,
+        tt.double_support_ratio,
+        robot_timing,
+    )?;
+    // The robot's own T must be usable at 1 kHz too when it is the default.
+    if tt.step_time_s.is_none() {
+        let ms = robot.step_time_s / TICK_S;
+        if (ms - ms.round()).abs() > 1e-6 {
+            return Err(InputError::field(
+                "gait.step_time_s",
+                format!(
+                    "robot {:?} has T = {} s, not a whole number of milliseconds; set [timing] step_time_s in the scenario",
+                    robot.name, robot.step_time_s
+                ),
+            )
+            .in_file(path));
+        }
+    }
+
+    Ok(default_timing)
+}
+
+/// Where the walk starts.
+pub(super) struct Start {
+    pub(super) support: Side,
+    pub(super) position: Vector3<f64>,
+    pub(super) width: f64,
+    pub(super) state: StartState,
+}
+
+/// The `[start]` table.
+pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<Start, InputError> {
+    // Start.
+    let st = st.unwrap_or_default();
+    let support = st.support.unwrap_or(Side::Right);
+    let start_pos = match st.position_m {
+        Some(p) => {
+            for v in p {
+                finite(&loc, "start", None, "position_m", v)?;
+            }
+            Vector3::from(p)
+        }
+        None => Vector3::zeros(),
+    };
+    let start_width = match st.width_m {
+        Some(w) => finite_positive(&loc, "start", None, "width_m", w)?,
+        None => robot.nominal_step_width_m,
+    };
+    let start = match st.state.as_deref() {
+        None | Some("walking") => {
+            if st.weight_shift_m.is_some() {
+                return Err(loc.err(
+                    "start",
+                    None,
+                    "weight_shift_m",
+                    "is only used with state = \"rest\"",
+                ));
+            }
+            StartState::Walking
+        }
+        Some("rest") => StartState::Rest {
+            weight_shift_m: finite(
+                &loc,
+                "start",
+                None,
+                "weight_shift_m",
+                st.weight_shift_m.unwrap_or(0.0),
+            )?,
+        },
+        Some(other) => {
+            return Err(loc.err(
+                "start",
+                None,
+                "state",
+                format!("unknown start state {other:?}; expected \"walking\" or \"rest\""),
+            ));
+        }
+    };
+
+    Ok(Start {
+        support,
+        position: start_pos,
+        width: start_width,
+        state: start,
+    })
+}
+
+/// The footholds of the `[[steps]]` segments with the `[[height]]` changes, every step
+/// checked against the robot's reach.
+pub(super) fn footholds(
+    file: &ScenarioFile,
+    loc: &Loc,
+    path: &Path,
+    start: &Start,
+    robot: &Robot,
+    default_timing: StepTiming,
+) -> Result<Vec<Foothold>, InputError> {
+    let (start_pos, start_width, support) = (start.position, start.width, start.support);
+    // Footstep segments.
+    if file.steps.is_empty() {
+        return Err(InputError::field(
+            "steps",
+            "the walk needs at least one [[steps]] table (the footsteps to take)",
+        )
+        .in_file(path));
+    }
+    let mut segments = Vec::new();
+    let mut timings = Vec::new();
+    for (i, s) in file.steps.iter().enumerate() {
+        let (seg, timing) = parse_segment(&loc, i, s, start_width, &robot, default_timing)?;
+        segments.push(seg);
+        timings.push(timing);
+    }
+    let mut footholds = generate(
+        start_pos,
+        start_width,
+        support,
+        &segments,
+        &timings,
+        default_timing,
+        robot.nominal_com_height_m,
+    );
+
+    // Height changes (crouch / stretch).
+    for (i, h) in file.height.iter().enumerate() {
+        let dz = finite(&loc, "height", Some(i), "dz_m", h.dz_m)?;
+        if h.from_step >= footholds.len() {
+            return Err(loc.err(
+                "height",
+                Some(i),
+                "from_step",
+                format!(
+                    "there is no foothold {}: the walk has footholds 0..={}",
+                    h.from_step,
+                    footholds.len() - 1
+                ),
+            ));
+        }
+        let zc = robot.nominal_com_height_m + dz;
+        if !robot.height_m.contains(zc, 1e-12) {
+            return Err(loc.err(
+                "height",
+                Some(i),
+                "dz_m",
+                format!(
+                    "from foothold {} the nominal CoM height would be z_c + dz = {} + {} = {:.4} m, outside the robot's height limits [{}, {}] m (eq. 23)",
+                    h.from_step, robot.nominal_com_height_m, dz, zc, robot.height_m.min, robot.height_m.max
+                ),
+            ));
+        }
+        for f in footholds.iter_mut().skip(h.from_step) {
+            f.com_height_m = zc;
+        }
+    }
+
+    check_footholds(&loc, &file.steps, &footholds, &robot)?;
+
+    Ok(footholds)
+}
+
+/// The keys of a segment that set x, y and z.
+fn axis_keys(kind: &str) -> [&'static str; 3] {
+    match kind {
+        "stairs" => ["run_m", "width_m", "rise_m"],
+        "stones" => ["length_m", "width_m", "heights_m"],
+        "foothold" => ["x", "y", "z"],
+        _ => ["length_m", "width_m", "rise_m"],
+    }
+}
+
+fn parse_segment(
+    loc: &Loc,
+    i: usize,
+    s: &StepsTable,
+    default_width: f64,
+    robot: &Robot,
+    default_timing: StepTiming,
+) -> Result<(Segment, StepTiming), InputError> {
+    let t = "steps";
+    let o = Some(i);
+    let used: &[&str] = match s.kind.as_str() {
+        "straight" => &["count", "length_m", "width_m", "rise_m"],
+        "stairs" => &["count", "rise_m", "run_m", "width_m"],
+        "stones" => &["length_m", "width_m", "heights_m"],
+        "foothold" => &["x", "y", "z", "side"],
+        other => {
+            return Err(loc.err(
+                t,
+                o,
+                "kind",
+                format!("unknown kind {other:?}; expected straight, stairs, stones or foothold"),
+            ));
+        }
+    };
+    let given: [(&str, bool); 10] = [
+        ("count", s.count.is_some()),
+        ("length_m", s.length_m.is_some()),
+        ("width_m", s.width_m.is_some()),
+        ("rise_m", s.rise_m.is_some()),
+        ("run_m", s.run_m.is_some()),
+        ("heights_m", s.heights_m.is_some()),
+        ("x", s.x.is_some()),
+        ("y", s.y.is_some()),
+        ("z", s.z.is_some()),
+        ("side", s.side.is_some()),
+    ];
+    for (key, present) in given {
+        if present && !used.contains(&key) {
+            return Err(loc.err(
+                t,
+                o,
+                key,
+                format!(
+                    "is not used by kind {:?} (its keys: {})",
+                    s.kind,
+                    used.join(", ")
+                ),
+            ));
+        }
+    }
+    let width = match s.width_m {
+        Some(w) => finite_positive(loc, t, o, "width_m", w)?,
+        None => default_width,
+    };
+    let count = |c: Option<usize>| -> Result<usize, InputError> {
+        match c {
+            Some(0) => Err(loc.err(t, o, "count", "must be at least 1")),
+            Some(c) => Ok(c),
+            None => Err(loc.err(t, o, "kind", format!("kind {:?} needs count", s.kind))),
+        }
+    };
+    let need = |v: Option<f64>, key: &str| -> Result<f64, InputError> {
+        match v {
+            Some(v) => finite(loc, t, o, key, v),
+            None => Err(loc.err(t, o, "kind", format!("kind {:?} needs {key}", s.kind))),
+        }
+    };
+    let seg = match s.kind.as_str() {
+        "straight" => Segment::Straight {
+            count: count(s.count)?,
+            length: match s.length_m {
+                Some(v) => finite(loc, t, o, "length_m", v)?,
+                None => robot.nominal_step_length_m,
+            },
+            width,
+            rise: match s.rise_m {
+                Some(v) => finite(loc, t, o, "rise_m", v)?,
+                None => 0.0,
+            },
+        },
+        "stairs" => Segment::Stairs {
+            count: count(s.count)?,
+            rise: need(s.rise_m, "rise_m")?,
+            run: need(s.run_m, "run_m")?,
+            width,
+        },
+        "stones" => {
+            let heights = s.heights_m.clone().unwrap_or_default();
+            if heights.is_empty() {
+                return Err(loc.err(
+                    t,
+                    o,
+                    "heights_m",
+                    "kind \"stones\" needs a non-empty list heights_m (one stone per step)",
+                ));
+            }
+            for h in &heights {
+                finite(loc, t, o, "heights_m", *h)?;
+            }
+            Segment::Stones {
+                length: match s.length_m {
+                    Some(v) => finite(loc, t, o, "length_m", v)?,
+                    None => robot.nominal_step_length_m,
+                },
+                width,
+                heights,
+            }
+        }
+        _ => Segment::Foothold {
+            position: Vector3::new(need(s.x, "x")?, need(s.y, "y")?, need(s.z, "z")?),
+        },
+    };
+    let timing = check_timing(
+        loc,
+        t,
+        o,
+        s.step_time_s,
+        s.double_support_ratio,
+        default_timing,
+    )?;
+    Ok((seg, timing))
+}
+
+/// Describe foothold `f` for messages.
+fn describe(f: &Foothold, steps: &[StepsTable]) -> String {
+    let p = f.position;
+    let at = format!(
+        "foothold {} ({} foot at x = {:.3}, y = {:.3}, z = {:.3} m",
+        f.index,
+        f.side.name(),
+        p[0],
+        p[1],
+        p[2]
+    );
+    match f.origin.segment {
+        Some(s) => {
+            format!(
+                "{at}, step {} of steps[{s}], kind {:?})",
+                f.origin.ordinal + 1,
+                steps.get(s).map(|t| t.kind.as_str()).unwrap_or("?")
+            )
+        }
+        None => format!("{at}, an initial foot)"),
+    }
+}
+
+/// Reach (per plan, with [`Footholds::check_reachable`]), explicit sides and vertical
+/// consistency of the nominal heights, each error naming the foothold and the key of the
+/// segment that placed it.
+fn check_footholds(
+    loc: &Loc,
+    steps: &[StepsTable],
+    footholds: &[Foothold],
+    robot: &Robot,
+) -> Result<(), InputError> {
+    let seg_err = |f: &Foothold, axis: usize, msg: String| -> InputError {
+        match f.origin.segment {
+            Some(s) => {
+                let kind = steps.get(s).map(|t| t.kind.as_str()).unwrap_or("straight");
+                loc.err("steps", Some(s), axis_keys(kind)[axis], msg)
+            }
+            None => loc.err(
+                "start",
+                None,
+                if axis == 1 { "width_m" } else { "position_m" },
+                msg,
+            ),
+        }
+    };
+    // Explicit sides.
+    for f in footholds {
+        if let Some(s) = f.origin.segment
+            && let Some(side) = steps.get(s).and_then(|st| st.side)
+            && side != f.side
+        {
+            return Err(loc.err(
+                "steps",
+                Some(s),
+                "side",
+                format!(
+                    "{} must be the {} foot (feet alternate from the start support), not the {} foot",
+                    describe(f, steps),
+                    f.side.name(),
+                    side.name()
+                ),
+            ));
+        }
+    }
+    // Reach, per plan.
+    for k in 0..footholds.len() - 2 {
+        let (a, b, c) = (&footholds[k], &footholds[k + 1], &footholds[k + 2]);
+        let triple = Footholds {
+            previous: a.pos(),
+            current: b.pos(),
+            next: c.pos(),
+            support: b.side,
+        };
+        if let Err(e) = triple.check_reachable(robot) {
+            let (f, from) = if e.field.as_deref() == Some("current") {
+                (b, a)
+            } else {
+                (c, b)
+            };
+            // Which coordinate is out of reach (for the line of its key).
+            let l = f.pos() - from.pos();
+            let axis = if !robot.step_length_m.contains(l.x, 1e-12) {
+                0
+            } else if !robot.step_width(from.side).contains(l.y, 1e-12) {
+                1
+            } else {
+                2
+            };
+            return Err(seg_err(
+                f,
+                axis,
+                format!(
+                    "{} is out of the robot's reach from foothold {}: {} (in the plan on footholds {}, {}, {} as previous, current, next)",
+                    describe(f, steps),
+                    from.index,
+                    e.message,
+                    a.index,
+                    b.index,
+                    c.index
+                ),
+            ));
+        }
+    }
+    // Vertical consistency in double support: the nominal CoM height over one foot must be
+    // reachable from the other foot of the pair too (eq. 23 for both feet, eqs. 42-44).
+    for w in footholds.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        for (over, other) in [(a, b), (b, a)] {
+            let h = over.position[2] + over.com_height_m - other.position[2];
+            if !robot.height_m.contains(h, 1e-9) {
+                let f = if b.origin.segment.is_some() { b } else { a };
+                return Err(seg_err(
+                    f,
+                    2,
+                    format!(
+                        "{}: in the double support between footholds {} and {} the nominal CoM height over foothold {} ({:.4} m) is {:.4} m above foothold {}, outside the robot's height limits [{}, {}] m (eq. 23 must hold for both feet)",
+                        describe(f, steps),
+                        a.index,
+                        b.index,
+                        over.index,
+                        over.com_height_m,
+                        h,
+                        other.index,
+                        robot.height_m.min,
+                        robot.height_m.max
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
