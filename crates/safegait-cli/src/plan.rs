@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, reference_csv};
+use safegait::baselines::Method;
 use safegait::plan::{Plan, PlanError, PlanRequest};
 use safegait::{Footholds, Task};
 use serde_json::json;
@@ -37,21 +38,18 @@ pub struct PlanArgs {
     pub no_plots: bool,
 }
 
-/// The paper's Tables II-IV for LC-KMP ("Ours"), for side-by-side printing.
+/// The paper's Tables II-IV for LC-KMP ("Ours") on a task, as `--json` reports them.
 fn paper_numbers(task: Option<Task>) -> serde_json::Value {
-    match task {
-        Some(Task::Task1) => json!({
-            "source": "paper Tables II-IV, LC-KMP (Ours), Task 1",
-            "desired_point_error_max_m": 3e-3,
-            "dcm_error_second_step_m": {"max": [0.0180, 0.0170], "mean": [0.0179, 0.0099]},
-        }),
-        Some(Task::Task2) => json!({
-            "source": "paper Tables II-IV, LC-KMP (Ours), Task 2",
-            "desired_point_error_max_m": 2.8e-3,
-            "dcm_error_second_step_m": {"max": [0.0219, 0.0167], "mean": [0.0169, 0.0095]},
-        }),
-        None => serde_json::Value::Null,
-    }
+    let Some(task) = task else {
+        return serde_json::Value::Null;
+    };
+    let p = safegait::apps::paper::paper_numbers(Method::LcKmp, task);
+    let n = if task == Task::Task1 { 1 } else { 2 };
+    json!({
+        "source": format!("paper Tables II-IV, LC-KMP (Ours), Task {n}"),
+        "desired_point_error_max_m": p.desired_point_error_max_m,
+        "dcm_error_second_step_m": {"max": p.dcm_max_m, "mean": p.dcm_mean_m},
+    })
 }
 
 pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
@@ -140,9 +138,9 @@ fn json_report(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Valu
 
 fn print_paper_comparison(plan: &Plan, task: Option<Task>) {
     let Some(task) = task else { return };
-    let (pmax, pmean) = match task {
-        Task::Task1 => ([0.0180, 0.0170], [0.0179, 0.0099]),
-        Task::Task2 => ([0.0219, 0.0167], [0.0169, 0.0095]),
+    let p = safegait::apps::paper::paper_numbers(Method::LcKmp, task);
+    let (Some(pmax), Some(pmean)) = (p.dcm_max_m, p.dcm_mean_m) else {
+        return;
     };
     let d = &plan.report.dcm_error_second_step_m;
     outln!(

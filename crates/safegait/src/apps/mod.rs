@@ -6,6 +6,7 @@ pub mod bench;
 pub mod compare;
 pub mod compare_walks;
 pub mod output;
+pub mod paper;
 #[cfg(feature = "plots")]
 pub mod report;
 pub mod straightforward;

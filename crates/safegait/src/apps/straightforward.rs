@@ -22,7 +22,10 @@ use crate::learn::kmp::{eta_from_basis, row_from_basis};
 use crate::learn::skill::{ConstraintTimes, Skill};
 use crate::plan::problem::Problem;
 use crate::plan::{PlanError, PlanRequest, PlannerSettings};
-use crate::qp::{ActiveSetSolver, QpError, solve_reference};
+#[cfg(feature = "cross-check")]
+use crate::qp::solve_reference;
+use crate::qp::{ActiveSetSolver, QpError};
+#[cfg(feature = "cross-check")]
 use nalgebra::DMatrix;
 
 /// Which solver the straightforward path uses.
@@ -30,7 +33,9 @@ use nalgebra::DMatrix;
 pub enum Solver {
     /// The planner's Goldfarb-Idnani dual active-set solver, cold, with every row.
     ActiveSet,
-    /// Clarabel's interior-point method (independent of the planner's solver; slow).
+    /// Clarabel's interior-point method (independent of the planner's solver; slow;
+    /// feature `cross-check`).
+    #[cfg(feature = "cross-check")]
     InteriorPoint,
 }
 
@@ -96,6 +101,7 @@ pub fn solve(
             gi.solve().map_err(PlanError::Qp)?;
             gi.x().to_vec()
         }
+        #[cfg(feature = "cross-check")]
         Solver::InteriorPoint => {
             let a = DMatrix::from_fn(a_rows.len(), 3 * r, |i, j| a_rows[i][j]);
             solve_reference(skill.qp().hessian(), &f, &a, &b, None)

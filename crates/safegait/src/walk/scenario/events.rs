@@ -17,11 +17,11 @@ pub(super) fn sim(simt: Option<SimulationTable>, loc: &Loc) -> Result<SimSetting
     let sim = SimSettings {
         capture_steps: simt.capture_steps.unwrap_or(3),
         stop_speed_mps: match simt.stop_speed_mps {
-            Some(v) => finite_positive(&loc, "simulation", None, "stop_speed_mps", v)?,
+            Some(v) => finite_positive(loc, "simulation", None, "stop_speed_mps", v)?,
             None => 1e-3,
         },
         max_hold_s: match simt.max_hold_s {
-            Some(v) => finite_positive(&loc, "simulation", None, "max_hold_s", v)?,
+            Some(v) => finite_positive(loc, "simulation", None, "max_hold_s", v)?,
             None => 3.0,
         },
     };
@@ -109,7 +109,7 @@ pub(super) fn pushes(
                     format!("unknown direction {name:?}; expected forward, backward, left, right (or direction_deg)"),
                 )
             })?,
-            (None, Some(d)) => PushDirection::Degrees(finite(&loc, "push", Some(i), "direction_deg", d)?),
+            (None, Some(d)) => PushDirection::Degrees(finite(loc, "push", Some(i), "direction_deg", d)?),
             _ => {
                 return Err(loc.err(
                     "push",
@@ -171,15 +171,15 @@ pub(super) fn gains(ct: Option<ControllerTable>, loc: &Loc) -> Result<Gains, Inp
     let dg = Gains::default();
     let gains = Gains {
         dcm_per_s: match ct.dcm_gain_per_s {
-            Some(v) => finite_positive(&loc, "controller", None, "dcm_gain_per_s", v)?,
+            Some(v) => finite_positive(loc, "controller", None, "dcm_gain_per_s", v)?,
             None => dg.dcm_per_s,
         },
         height_kp: match ct.height_kp_per_s2 {
-            Some(v) => finite_positive(&loc, "controller", None, "height_kp_per_s2", v)?,
+            Some(v) => finite_positive(loc, "controller", None, "height_kp_per_s2", v)?,
             None => dg.height_kp,
         },
         height_kd: match ct.height_kd_per_s {
-            Some(v) => finite_positive(&loc, "controller", None, "height_kd_per_s", v)?,
+            Some(v) => finite_positive(loc, "controller", None, "height_kd_per_s", v)?,
             None => dg.height_kd,
         },
     };

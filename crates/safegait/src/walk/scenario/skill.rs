@@ -51,7 +51,7 @@ pub(super) fn robot(
         }
     };
     let mass_kg = match file.mass_kg {
-        Some(m) => Some(finite_positive(&loc, "", None, "mass_kg", m)?),
+        Some(m) => Some(finite_positive(loc, "", None, "mass_kg", m)?),
         None => None,
     };
 

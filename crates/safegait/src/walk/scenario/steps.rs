@@ -29,7 +29,7 @@ pub(super) fn default_timing(
     };
     let tt = file.timing.clone().unwrap_or_default();
     let default_timing = check_timing(
-        &loc,
+        loc,
         "timing",
         None,
         tt.step_time_s,
@@ -70,14 +70,14 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
     let start_pos = match st.position_m {
         Some(p) => {
             for v in p {
-                finite(&loc, "start", None, "position_m", v)?;
+                finite(loc, "start", None, "position_m", v)?;
             }
             Vector3::from(p)
         }
         None => Vector3::zeros(),
     };
     let start_width = match st.width_m {
-        Some(w) => finite_positive(&loc, "start", None, "width_m", w)?,
+        Some(w) => finite_positive(loc, "start", None, "width_m", w)?,
         None => robot.nominal_step_width_m,
     };
     let start = match st.state.as_deref() {
@@ -94,7 +94,7 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
         }
         Some("rest") => StartState::Rest {
             weight_shift_m: finite(
-                &loc,
+                loc,
                 "start",
                 None,
                 "weight_shift_m",
@@ -141,7 +141,7 @@ pub(super) fn footholds(
     let mut segments = Vec::new();
     let mut timings = Vec::new();
     for (i, s) in file.steps.iter().enumerate() {
-        let (seg, timing) = parse_segment(&loc, i, s, start_width, &robot, default_timing)?;
+        let (seg, timing) = parse_segment(loc, i, s, start_width, robot, default_timing)?;
         segments.push(seg);
         timings.push(timing);
     }
@@ -157,7 +157,7 @@ pub(super) fn footholds(
 
     // Height changes (crouch / stretch).
     for (i, h) in file.height.iter().enumerate() {
-        let dz = finite(&loc, "height", Some(i), "dz_m", h.dz_m)?;
+        let dz = finite(loc, "height", Some(i), "dz_m", h.dz_m)?;
         if h.from_step >= footholds.len() {
             return Err(loc.err(
                 "height",
@@ -187,7 +187,7 @@ pub(super) fn footholds(
         }
     }
 
-    check_footholds(&loc, &file.steps, &footholds, &robot)?;
+    check_footholds(loc, &file.steps, &footholds, robot)?;
 
     Ok(footholds)
 }
