@@ -58,14 +58,13 @@ impl SkillArgs {
         }
     }
 
-    /// Learn the skill.
-    pub fn learn(&self) -> anyhow::Result<Skill> {
-        let robot = self.robot()?;
+    /// Learn the skill for `robot` (already resolved from `--robot`).
+    pub fn learn_for(&self, robot: &Robot) -> anyhow::Result<Skill> {
         let formulation = self.formulation()?;
         let (set, source) = self.demos()?;
         let mut config = LearnConfig::default();
         config.gmm.components = self.components;
-        Skill::learn(&robot, &set, &source, &config, &formulation).context("learning the skill")
+        Skill::learn(robot, &set, &source, &config, &formulation).context("learning the skill")
     }
 }
 

@@ -63,20 +63,20 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
         Some(path) => Footholds::from_file(path)?,
         None => task.unwrap_or(Task::Task2).footholds(&robot),
     };
-    // Refuse an impossible request before spending time on learning (phase one: reach,
-    // rise and crossing feet; the typed error names the step, phase, time and family).
-    if let Err(inf) = safegait::constraints::diagnose::check_reach(&robot, &footholds) {
-        let e = anyhow::Error::new(safegait::Error::Plan(PlanError::Infeasible(inf)));
-        return Err(match &args.footholds {
-            Some(p) => e.context(p.display().to_string()),
-            None => e,
-        });
-    }
-    let skill = args.skill.learn()?;
+    let skill = args.skill.learn_for(&robot)?;
     let request = PlanRequest::new(footholds);
+    // The planner validates the request (reach, rise, crossing feet: the typed error names
+    // the step, phase, time and family); an infeasible request names the file it came from.
     let (plan, unsafe_plan) = match skill.plan(&request) {
         Ok(p) => (p, false),
         Err(PlanError::Unsafe { plan, .. }) => (*plan, true),
+        Err(e @ PlanError::Infeasible(_)) => {
+            let e = anyhow::Error::new(safegait::Error::Plan(e));
+            return Err(match &args.footholds {
+                Some(p) => e.context(p.display().to_string()),
+                None => e,
+            });
+        }
         Err(e) => return Err(anyhow::Error::new(safegait::Error::Plan(e))).context("planning"),
     };
     let report_json = json_report(&plan, task, &robot.name);

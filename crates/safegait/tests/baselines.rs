@@ -14,7 +14,7 @@ mod baselines {
     use safegait::baselines::nmpc::{self, Nmpc};
     use safegait::baselines::{MpcWeights, SampledTrajectory, evaluate};
     use safegait::constraints::{ConstraintSpec, Constraints};
-    use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+    use safegait::learn::skill::{Formulation, Skill};
     use safegait::model::state::Eta;
     use safegait::plan::{Generator, LcKmp, PlanRequest, Trajectory};
     use safegait::{Robot, Task};
@@ -286,14 +286,11 @@ mod baselines {
         let robot = Robot::walker2();
         let demos = safegait::demos::default_walker2_set().expect("demos");
         for formulation in [Formulation::safegait(), Formulation::paper()] {
-            let skill = Skill::learn(
-                &robot,
-                &demos,
-                &robot,
-                &LearnConfig::default(),
-                &formulation,
-            )
-            .expect("learn");
+            let skill = Skill::builder(robot.clone())
+                .demos(demos.clone())
+                .formulation(formulation.clone())
+                .learn()
+                .expect("learn");
             for task in TASKS {
                 let f = task.footholds(&robot);
                 let plan = match skill.plan(&PlanRequest::new(f)) {
@@ -329,15 +326,11 @@ mod baselines {
     fn the_judge_reproduces_the_planners_dcm_errors() {
         let robot = Robot::walker2();
         let demos = safegait::demos::default_walker2_set().expect("demos");
-        let skill = Skill::learn(
-            &robot,
-            &demos,
-            &robot,
-            &LearnConfig::default(),
-            &Formulation::safegait(),
-        )
-        .expect("learn");
-        let lc = LcKmp::new(std::sync::Arc::new(skill));
+        let skill = Skill::builder(robot.clone())
+            .demos(demos)
+            .learn()
+            .expect("learn");
+        let lc = LcKmp::new(skill);
         for task in TASKS {
             let f = task.footholds(&robot);
             let plan = lc.skill().plan(&PlanRequest::new(f)).expect("plan");

@@ -26,16 +26,10 @@ static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);
 static SET: LazyLock<DemoSet> =
     LazyLock::new(|| default_walker2_set().expect("shipped demonstrations"));
 static SKILL: LazyLock<Arc<Skill>> = LazyLock::new(|| {
-    Arc::new(
-        Skill::learn(
-            &ROBOT,
-            &SET,
-            &ROBOT,
-            &LearnConfig::default(),
-            &Formulation::safegait(),
-        )
-        .expect("learn"),
-    )
+    Skill::builder(ROBOT.clone())
+        .demos(SET.clone())
+        .learn()
+        .expect("learn")
 });
 
 const WALKER2_TOML: &str = include_str!("../robots/walker2.toml");

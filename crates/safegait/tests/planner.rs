@@ -12,17 +12,8 @@ use safegait::plan::{PlanError, PlanRequest};
 use safegait::{Footholds, Robot, Task};
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);
-static SKILL: LazyLock<Skill> = LazyLock::new(|| {
-    let set = default_walker2_set().expect("shipped demonstrations");
-    Skill::learn(
-        &ROBOT,
-        &set,
-        &ROBOT,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
-    )
-    .expect("learn")
-});
+static SKILL: LazyLock<std::sync::Arc<Skill>> =
+    LazyLock::new(|| Skill::builder(ROBOT.clone()).learn().expect("learn"));
 
 mod common;
 

@@ -11,25 +11,13 @@ use common::footholds_strategy;
 use proptest::prelude::*;
 use safegait::apps::bench::replan_requests;
 use safegait::apps::straightforward::{self, Solver};
-use safegait::demos::default_walker2_set;
-use safegait::learn::skill::{Formulation, LearnConfig, Skill};
+use safegait::learn::skill::Skill;
 use safegait::plan::{PlanError, PlanRequest, PlannerSettings};
 use safegait::{Robot, Task};
 
 static ROBOT: LazyLock<Robot> = LazyLock::new(Robot::walker2);
-static SKILL: LazyLock<Arc<Skill>> = LazyLock::new(|| {
-    let set = default_walker2_set().expect("shipped demonstrations");
-    Arc::new(
-        Skill::learn(
-            &ROBOT,
-            &set,
-            &ROBOT,
-            &LearnConfig::default(),
-            &Formulation::safegait(),
-        )
-        .expect("learn"),
-    )
-});
+static SKILL: LazyLock<Arc<Skill>> =
+    LazyLock::new(|| Skill::builder(ROBOT.clone()).learn().expect("learn"));
 
 /// Slack (after the margin) below which a row counts as active, in the row's units. The QP
 /// tolerances are about 1e-11; rows within 1e-8 of their bound are at it.

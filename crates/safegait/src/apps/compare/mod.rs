@@ -25,7 +25,7 @@ use crate::baselines::lqr_dcm::LqrDcm;
 use crate::baselines::mpc::{QpSettings, RowStrategy};
 use crate::baselines::nmpc::{Nmpc, NmpcConfig};
 use crate::baselines::{BaselineError, Method};
-use crate::learn::skill::{Formulation, LearnConfig, Skill};
+use crate::learn::skill::{Formulation, Skill};
 use crate::model::footholds::{Footholds, Task};
 use crate::model::robot::Robot;
 use crate::plan::{Generator, LcKmp, SolveStats, Trajectory};
@@ -216,22 +216,13 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
 
     // LC-KMP: learned once, like the baselines' footstep-independent precomputation.
     let demos = crate::demos::default_walker2_set()?;
-    let skill = Arc::new(Skill::learn(
-        &robot,
-        &demos,
-        &robot,
-        &LearnConfig::default(),
-        &Formulation::safegait(),
-    )?);
+    let skill = Skill::builder(robot.clone()).demos(demos.clone()).learn()?;
     let lc_kmp_learn_ms = skill.learn_ms();
 
-    let paper_skill = Arc::new(Skill::learn(
-        &robot,
-        &demos,
-        &robot,
-        &LearnConfig::default(),
-        &Formulation::paper(),
-    )?);
+    let paper_skill = Skill::builder(robot.clone())
+        .demos(demos)
+        .formulation(Formulation::paper())
+        .learn()?;
     let paper_plan = match paper_skill.plan(&request) {
         Ok(p) => Some(p),
         Err(PlanError::Unsafe { plan, .. }) => Some(*plan),
