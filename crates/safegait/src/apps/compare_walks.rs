@@ -18,9 +18,9 @@ use crate::walk::sweep::{SweepSettings, sweep_direction};
 use crate::walk::{GeneratorSet, Mode, Scenario, WalkError, WalkSummary};
 
 /// The methods of the walking comparison, in table order: the three of Section VII-E2
-/// (Fig. 16: LQR-DCM [30], NMPC, LC-KMP) and the vanilla LMPC [43]. The paper's Fig. 16
-/// NMPC is ref. [47], "the safety constraints were ignored"; ours ([`Nmpc`]) is the
-/// improved NMPC [44] of Section VII-C with the terminal conditions (36), (41), (44), so
+/// (Fig. 16: LQR-DCM \[30\], NMPC, LC-KMP) and the vanilla LMPC \[43\]. The paper's Fig. 16
+/// NMPC is ref. \[47\], "the safety constraints were ignored"; ours ([`Nmpc`](crate::baselines::Nmpc)) is the
+/// improved NMPC \[44\] of Section VII-C with the terminal conditions (36), (41), (44), so
 /// the vanilla LMPC — the same MPC family with no terminal (safety) condition — stands in
 /// for an MPC without safety constraints.
 pub const WALK_METHODS: [Method; 4] = [

@@ -4,7 +4,7 @@
 //! The fast path solves LC-KMP (32) lazily: compiled row templates on tabulated basis
 //! values, coarse-to-fine scans that add only violated rows, warm starts from the previous
 //! plan's active set. The straightforward path does none of that: it builds *every* row of
-//! [`Constraints::rows_at`] at *every* constraint time, from the constraint definitions and
+//! [`Constraints::rows_at`](crate::constraints::Constraints::rows_at) at *every* constraint time, from the constraint definitions and
 //! a direct evaluation of the kernel basis, hands them all to the QP solver at once and
 //! solves from scratch. Both use the same cost (the skill's Hessian and the request's
 //! linear term) and the same tightening margins, so on any request they must give the same

@@ -1,5 +1,5 @@
 //! The files of `safegait walk --out DIR`: `trajectory.csv` (every 1 ms tick), `footsteps.csv`,
-//! `plans.csv`, `walk.json` and the SVG plots of [`super::plots`]. Numbers have a fixed
+//! `plans.csv`, `walk.json` and the SVG plots of [`super::report::walk_plots`]. Numbers have a fixed
 //! precision and rows a fixed order, so identical inputs give identical bytes (except the
 //! plan times in `walk.json`, which are wall-clock measurements).
 

@@ -1,8 +1,8 @@
 //! Linear MPC for 3-D walking: the vanilla scheme of Brasseur, Sherikov, Collette, Dimitrov
-//! & Wieber 2015 (paper ref. [43]) and its passively safe extension by Pajon & Wieber 2019
-//! (ref. [9], "Safe 3D bipedal walking through linear MPC with 3D capturability").
+//! & Wieber 2015 (paper ref. \[43\]) and its passively safe extension by Pajon & Wieber 2019
+//! (ref. \[9\], "Safe 3D bipedal walking through linear MPC with 3D capturability").
 //!
-//! # [43]: robust linear MPC
+//! # \[43\]: robust linear MPC
 //! The CoP of the variable-height pendulum is `p = c_xy - zeta ddc_xy` with
 //! `zeta = (c_z - d_z) / (g + ddc_z) = 1/omega^2` (eqs. 7-8 of the LC-KMP paper). Brasseur
 //! et al. bound `zeta in [zeta_lo, zeta_hi]`, which is linear:
@@ -24,8 +24,8 @@
 //! scheme keeps balance over the horizon but does not ask the robot to be able to stop
 //! ("no passive safety", Section VII-C).
 //!
-//! # [9]: with passive safety
-//! Pajon & Wieber keep [43] and require 3-D capturability at the end of the horizon: the CoM
+//! # \[9\]: with passive safety
+//! Pajon & Wieber keep \[43\] and require 3-D capturability at the end of the horizon: the CoM
 //! after the horizon follows an exponential with a fixed `omega_f`, `c(t) = xi + (c_N - xi)
 //! e^{-omega_f (t - t_N)}`, which the state at `t_N` joins when `ddc_N + omega_f dc_N = 0`
 //! (three equalities; `omega_f = sqrt(g / z_c)`, the value of the authors' MATLAB
@@ -57,14 +57,14 @@ pub struct LmpcConfig {
     pub horizon: Option<Horizon>,
     /// Objective weights.
     pub weights: MpcWeights,
-    /// Add the terminal capturability conditions of [9].
+    /// Add the terminal capturability conditions of \[9\].
     pub passive_safety: bool,
     /// QP tolerances and row strategy.
     pub qp: QpSettings,
 }
 
 impl LmpcConfig {
-    /// [43] as published: no terminal condition.
+    /// \[43\] as published: no terminal condition.
     pub fn vanilla() -> Self {
         LmpcConfig {
             horizon: None,
@@ -74,7 +74,7 @@ impl LmpcConfig {
         }
     }
 
-    /// [9]: [43] with 3-D zero-step capturability at the end of the horizon.
+    /// \[9\]: \[43\] with 3-D zero-step capturability at the end of the horizon.
     pub fn safe() -> Self {
         LmpcConfig {
             passive_safety: true,
@@ -83,7 +83,7 @@ impl LmpcConfig {
     }
 }
 
-/// The constraint families of [43] at the sampling times.
+/// The constraint families of \[43\] at the sampling times.
 pub fn constraint_spec() -> ConstraintSpec {
     ConstraintSpec {
         one_step_timing: OneStepTiming::StepDuration,
@@ -96,7 +96,7 @@ pub fn constraint_spec() -> ConstraintSpec {
     }
 }
 
-/// The terminal DCM rows of [9]: the zero-step region of eq. (22) for both omega extremes.
+/// The terminal DCM rows of \[9\]: the zero-step region of eq. (22) for both omega extremes.
 pub fn terminal_spec() -> ConstraintSpec {
     ConstraintSpec {
         dcm: true,
@@ -108,7 +108,7 @@ pub fn terminal_spec() -> ConstraintSpec {
     }
 }
 
-/// A linear MPC generator ([43] or [9]).
+/// A linear MPC generator (\[43\] or \[9\]).
 #[derive(Debug, Clone)]
 pub struct Lmpc {
     robot: Robot,
@@ -130,7 +130,7 @@ pub struct LmpcSolution {
     pub rows: RowSet,
     /// Equality rows.
     pub equalities: RowSet,
-    /// `omega_f` of the exponential tail ([9] only).
+    /// `omega_f` of the exponential tail (\[9\] only).
     pub omega_final: Option<f64>,
 }
 
@@ -156,12 +156,12 @@ impl Lmpc {
         })
     }
 
-    /// [43] with default settings.
+    /// \[43\] with default settings.
     pub fn vanilla(robot: &Robot) -> Result<Self, BaselineError> {
         Self::new(robot, LmpcConfig::vanilla())
     }
 
-    /// [9] with default settings.
+    /// \[9\] with default settings.
     pub fn safe(robot: &Robot) -> Result<Self, BaselineError> {
         Self::new(robot, LmpcConfig::safe())
     }

@@ -1,6 +1,6 @@
 //! Time-varying DCM with an LQR on the DCM error: Hopkins, Hong & Leonessa 2014, "Humanoid
 //! locomotion on uneven terrain using the time-varying divergent component of motion"
-//! (paper ref. [30]).
+//! (paper ref. \[30\]).
 //!
 //! # Formulation
 //! Given a CoM height plan `z(t)` and a CMP (here: CoP) plan `r(t)`, the horizontal CoM of
@@ -29,7 +29,7 @@
 //! # Inputs (the same task as every method)
 //! - Height plan: quintic (C^2) splines through the vertical desired points of eqs. (42)-(44)
 //!   at `0, T/2, T, 2T` (positions, velocities and zero accelerations) — the height plan
-//!   LC-KMP adapts to, as the input [30] expects.
+//!   LC-KMP adapts to, as the input \[30\] expects.
 //! - CMP plan: the support foothold, moving linearly between the feet in double support
 //!   (the CoP of the paper's LIP heuristic, Fig. 4).
 //!

@@ -3,10 +3,10 @@
 //!
 //! | name           | method                                                         | module |
 //! |----------------|----------------------------------------------------------------|--------|
-//! | `vanilla_lmpc` | robust 3-D linear MPC, Brasseur et al. 2015 (paper ref. [43])   | [`lmpc`] |
-//! | `lmpc_safe`    | the same with passive safety, Pajon & Wieber 2019 (ref. [9])    | [`lmpc`] |
-//! | `nmpc_sqp`     | NMPC with the nonlinear CoP of the variable-height model, solved by SQP, Ding et al. 2019 (ref. [44]), with the terminal conditions (36), (41), (44) | [`nmpc`] |
-//! | `lqr_dcm`      | time-varying DCM with an LQR on the DCM error, Hopkins, Hong & Leonessa 2014 (ref. [30]) | [`lqr_dcm`] |
+//! | `vanilla_lmpc` | robust 3-D linear MPC, Brasseur et al. 2015 (paper ref. \[43\])   | [`lmpc`] |
+//! | `lmpc_safe`    | the same with passive safety, Pajon & Wieber 2019 (ref. \[9\])    | [`lmpc`] |
+//! | `nmpc_sqp`     | NMPC with the nonlinear CoP of the variable-height model, solved by SQP, Ding et al. 2019 (ref. \[44\]), with the terminal conditions (36), (41), (44) | [`nmpc`] |
+//! | `lqr_dcm`      | time-varying DCM with an LQR on the DCM error, Hopkins, Hong & Leonessa 2014 (ref. \[30\]) | [`lqr_dcm`] |
 //! | `lc_kmp`       | the project's planner ([`crate::plan`])                      | [`LcKmp`](crate::plan::LcKmp) |
 //!
 //! # One interface
@@ -24,7 +24,7 @@
 //!
 //! # Judging
 //!
-//! [`evaluate`] applies the same checks to every method's trajectory: zero-step
+//! [`evaluate()`] applies the same checks to every method's trajectory: zero-step
 //! capturability over the second single support (the true DCM, with omega of eq. 8, inside
 //! the zero-step region of eq. 22) and the DCM errors of Tables III/IV. The comparison
 //! itself (tables, figures, the paper's claims) is an application: `crate::apps::compare`.
@@ -62,13 +62,13 @@ pub use trajectory::{PiecewiseJerk, SampledTrajectory};
 pub enum Method {
     /// LC-KMP, the project's planner.
     LcKmp,
-    /// Robust 3-D linear MPC without passive safety (ref. [43]).
+    /// Robust 3-D linear MPC without passive safety (ref. \[43\]).
     VanillaLmpc,
-    /// Linear MPC with 3-D zero-step capturability at the end of the horizon (ref. [9]).
+    /// Linear MPC with 3-D zero-step capturability at the end of the horizon (ref. \[9\]).
     LmpcSafe,
-    /// Nonlinear MPC by SQP with the terminal conditions (36), (41), (44) (ref. [44]).
+    /// Nonlinear MPC by SQP with the terminal conditions (36), (41), (44) (ref. \[44\]).
     NmpcSqp,
-    /// Time-varying DCM with LQR (ref. [30]).
+    /// Time-varying DCM with LQR (ref. \[30\]).
     LqrDcm,
 }
 

@@ -16,7 +16,7 @@
 //! [`crate::constraints`] becomes a row over `u`.
 //!
 //! **Objective** (the terms of the walking MPCs of Herdt et al. 2010 that Brasseur et al.
-//! extend to 3-D, as the INRIA implementation of [43] composes them in humoto's `wpg05`
+//! extend to 3-D, as the INRIA implementation of \[43\] composes them in humoto's `wpg05`
 //! module, `setupHierarchy_v1`: CoM velocity tracking, CoP centring, CoM height tracking and
 //! jerk minimisation):
 //!

@@ -1,6 +1,6 @@
 //! Nonlinear MPC with the CoP of the variable-height pendulum, solved by SQP: Ding, Zhou,
 //! Xin, Xiao & Tsagarakis 2019, "Nonlinear model predictive control for robust bipedal
-//! locomotion: exploring angular momentum and CoM height changes" (paper ref. [44]),
+//! locomotion: exploring angular momentum and CoM height changes" (paper ref. \[44\]),
 //! improved as in Section VII-C of the LC-KMP paper with the terminal conditions (36), (41)
 //! and (44).
 //!
@@ -19,7 +19,7 @@
 //!
 //! imposed at every sampling time `t_k`, `k = 1..n`, with the unilateral contact
 //! `g + ddc_z >= 0` and the height limits (23). Step adjustment and the flywheel (upper-body
-//! rotation) of [44] are not used: the footholds are fixed by the task, as for every method,
+//! rotation) of \[44\] are not used: the footholds are fixed by the task, as for every method,
 //! and the VHIP model has no angular momentum. The paper's improvement adds the terminal
 //! state of the desired points at `2T`: CoM over `d^{i+1}` (36), at rest (41), at height
 //! `d_z^{i+1} + z_c` with zero vertical velocity and acceleration (44) — nine equalities.

@@ -1,9 +1,9 @@
 //! The planning layer: a learned [`Skill`](crate::learn::Skill) + a request -> a verified
 //! two-step [`Plan`] (Sections IV-VI).
 //!
-//! One file per step of a plan: the request as a canonical-frame problem ([`problem`],
-//! [`frame`], [`desired`]), the lazy row generation ([`planner`], with the scans of
-//! [`scan`]), the evaluation at 1 kHz ([`evaluate`]), the report and the errors. The
+//! One file per step of a plan: the request as a canonical-frame problem (`problem.rs`,
+//! [`frame`], [`desired`]), the lazy row generation (`planner.rs`, with the scans of
+//! `scan.rs`), the evaluation at 1 kHz (`evaluate.rs`), the report and the errors. The
 //! [`generator`] traits are what LC-KMP and every baseline implement, and [`verify`] checks
 //! any trajectory against the rows of Section IV.
 

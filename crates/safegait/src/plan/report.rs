@@ -30,7 +30,7 @@ pub struct QpStats {
     /// Scans of every row on the coarse (every `coarse_stride`-th) grid.
     pub coarse_scans: usize,
     /// Scans of every row on the 1 ms grid around the active rows only (see
-    /// [`PlannerSettings::local_refinement`]).
+    /// [`SearchSettings::local_refinement`](super::SearchSettings::local_refinement)).
     pub local_scans: usize,
     /// Scans of every row on the full 1 ms grid.
     pub dense_scans: usize,

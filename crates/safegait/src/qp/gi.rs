@@ -25,7 +25,7 @@
 //! `J = L^{-T} Q` and upper-triangular `R` satisfy `J^T N_A = [R; 0]`, i.e. `Q = [Q1 Q2]`
 //! with `L^{-1} N_A = Q1 R`. Only `Q1` (`n x q`, orthonormal) and `R` are stored: every
 //! product GI needs with `J2 = L^{-T} Q2` goes through the projector `Q2 Q2^T = I - Q1 Q1^T`
-//! (see [`ActiveSetSolver::compute_d`]), so `H` is factorised once, `L^{-T}` is never
+//! (see `ActiveSetSolver::compute_d`), so `H` is factorised once, `L^{-T}` is never
 //! modified, and adding a row costs `O(n^2 / 2 + 4 q n)` instead of the `O(3 n^2)` of
 //! updating a full `J`. Adding a row appends a column to `Q1` and `R`; dropping one restores
 //! `R`'s triangular form by Givens rotations, applied to the columns of `Q1` as well.

@@ -26,7 +26,7 @@
 //! on how many rows end up active, 0.2–1.4 ms warm-started, 40–65 ms for Clarabel.)
 //!
 //! Clarabel (an interior-point solver) is kept as the straightforward reference
-//! ([`reference`](mod@reference)): the tests compare the active-set solver against it, and
+//! (`qp::reference`, feature `cross-check`): the tests compare the active-set solver against it, and
 //! [`kkt_residuals`] checks either solution independently of both solvers.
 
 pub mod gi;

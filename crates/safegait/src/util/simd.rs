@@ -12,7 +12,8 @@
 //!
 //! Results do not depend on the path taken: Rust never fuses `a * b + c` into one rounding
 //! and never reorders floating-point sums, so both paths compute every value with the same
-//! operations in the same order, bit for bit (`dispatch_is_bit_identical` checks it).
+//! operations in the same order, bit for bit (the tests `qp::gi::tests::vector_width_does_not_change_the_bits`
+//! and `plan::scan::tests::the_block_scan_matches_the_rows_time_by_time` check it).
 //!
 //! This is the crate's only `unsafe`: calling a `#[target_feature]` function is unsafe
 //! because running it on a CPU without the feature is undefined; each call is guarded by the

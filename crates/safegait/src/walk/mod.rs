@@ -1,7 +1,7 @@
 //! Multi-step walking (paper Sections VII-D and VII-E): scenario files, footstep
 //! generators, the receding horizon over the core planner, the closed-loop VHIP
 //! simulation with pushes and a brake, and what it measured (files and plots are
-//! the applications' [`crate::apps`]).
+//! the applications' `apps` module, feature `apps`).
 //!
 //! ```no_run
 //! use safegait::walk::{Mode, Overrides, Scenario, walk};

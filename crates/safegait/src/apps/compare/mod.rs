@@ -3,9 +3,9 @@
 
 //!
 //! - this file: what is run and what it gives (`compare`);
-//! - [`claims`]: the paper's claims judged on the numbers;
-//! - [`render`]: the JSON, Markdown and CSV of `safegait compare`;
-//! - [`plots`]: the paper's Figs. 10 and 11 for every method;
+//! - `claims.rs`: the paper's claims judged on the numbers;
+//! - `render.rs`: the JSON, Markdown and CSV of `safegait compare`;
+//! - `plots.rs`: the paper's Figs. 10 and 11 for every method;
 //! - the paper's own numbers come from [`crate::apps::paper`] (`data/paper.toml`).
 
 mod claims;
