@@ -64,5 +64,6 @@ pub mod walk;
 pub mod apps;
 
 pub use error::{Error, Result};
-pub use learn::LearnError;
-pub use model::{Footholds, InputError, Interval, Robot, Side, Task};
+pub use learn::{LearnError, Skill};
+pub use model::{Eta, Footholds, InputError, Interval, PlanRequest, Robot, Side, Task};
+pub use plan::{Plan, PlanError, Planner};

@@ -11,6 +11,7 @@
 //! A [`Constraints`] value holds everything a plan's rows depend on (robot bounds, the three
 //! footholds, the phase times and the options), and produces the rows at any time `t`.
 
+#[doc(hidden)]
 pub mod compiled;
 pub mod cop;
 pub mod dcm;

@@ -168,7 +168,7 @@ impl Comparison {
         }
         let _ = writeln!(
             s,
-            "\nTime per plan: wall clock on this machine, every method's plan from the request to the trajectory, the methods taking turns within each run. LC-KMP is timed cold (a fresh `Planner` per plan, by `safegait::bench::bench_replans` as in `safegait bench`), like the baselines, which build and solve their QPs from scratch at every plan; its time includes the 1 ms verification of every row and the 1 kHz sampling, which the baselines do not do."
+            "\nTime per plan: wall clock on this machine, every method's plan from the request to the trajectory, the methods taking turns within each run. LC-KMP is timed cold (a fresh `Planner` per plan, by `safegait::apps::bench::bench_replans` as in `safegait bench`), like the baselines, which build and solve their QPs from scratch at every plan; its time includes the 1 ms verification of every row and the 1 kHz sampling, which the baselines do not do."
         );
         if let Some(st) = &self.lc_kmp_stages_ms {
             let _ = writeln!(
