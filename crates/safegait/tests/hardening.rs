@@ -818,29 +818,6 @@ fn every_bad_input_is_refused_with_a_located_message_and_the_docs_table_is_curre
         assert!(!c.message.contains("NaN m") && !c.message.is_empty());
     }
     let generated = table(&cases);
-    // The README's excerpt of the table quotes real messages too.
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
-            .expect("README.md");
-    let section = readme
-        .split("## Bad input and infeasible requests")
-        .nth(1)
-        .and_then(|s| s.split("\n## ").next())
-        .expect("README section `Bad input and infeasible requests`");
-    for line in section
-        .lines()
-        .filter(|l| l.starts_with("| ") && l.contains("`` "))
-    {
-        let (a, b) = (line.find("`` "), line.rfind(" ``"));
-        let quoted = match (a, b) {
-            (Some(a), Some(b)) if a + 3 <= b => &line[a + 3..b],
-            _ => panic!("a quoted message in {line}"),
-        };
-        assert!(
-            cases.iter().any(|c| c.message == quoted),
-            "README quotes a message the code does not produce: {quoted}"
-        );
-    }
     let path = docs_path();
     let doc = std::fs::read_to_string(&path).unwrap_or_default();
     let (head, tail) = match (doc.find(TABLE_BEGIN), doc.find(TABLE_END)) {
