@@ -4,11 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
-use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, reference_csv};
+use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, plan_json, reference_csv};
 use safegait::baselines::Method;
 use safegait::plan::{Plan, PlanError, PlanRequest};
 use safegait::{Footholds, Task};
-use serde_json::json;
 
 use crate::EXIT_UNSAFE;
 use crate::common::SkillArgs;
@@ -38,20 +37,6 @@ pub struct PlanArgs {
     pub no_plots: bool,
 }
 
-/// The paper's Tables II-IV for LC-KMP ("Ours") on a task, as `--json` reports them.
-fn paper_numbers(task: Option<Task>) -> serde_json::Value {
-    let Some(task) = task else {
-        return serde_json::Value::Null;
-    };
-    let p = safegait::apps::paper::paper_numbers(Method::LcKmp, task);
-    let n = if task == Task::Task1 { 1 } else { 2 };
-    json!({
-        "source": format!("paper Tables II-IV, LC-KMP (Ours), Task {n}"),
-        "desired_point_error_max_m": p.desired_point_error_max_m,
-        "dcm_error_second_step_m": {"max": p.dcm_max_m, "mean": p.dcm_mean_m},
-    })
-}
-
 pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
     let robot = args.skill.robot()?;
     let task = match (&args.task, &args.footholds) {
@@ -79,7 +64,7 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
         }
         Err(e) => return Err(anyhow::Error::new(safegait::Error::Plan(e))).context("planning"),
     };
-    let report_json = json_report(&plan, task, &robot.name);
+    let report_json = plan_json(&plan, task, &robot.name);
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report_json)?);
     } else {
@@ -114,26 +99,6 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
         crate::common::write_outputs(&out, dir, args.json)?;
     }
     Ok(0)
-}
-
-fn json_report(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Value {
-    let mut v = serde_json::to_value(&plan.report).unwrap_or(serde_json::Value::Null);
-    if let Some(obj) = v.as_object_mut() {
-        let f = &plan.footholds;
-        obj.insert("robot".into(), json!(robot));
-        obj.insert("task".into(), json!(task.map(|t| t.name())));
-        obj.insert(
-            "footholds".into(),
-            json!({
-                "previous": [f.previous.x, f.previous.y, f.previous.z],
-                "current": [f.current.x, f.current.y, f.current.z],
-                "next": [f.next.x, f.next.y, f.next.z],
-                "support": f.support.name(),
-            }),
-        );
-        obj.insert("paper".into(), paper_numbers(task));
-    }
-    v
 }
 
 fn print_paper_comparison(plan: &Plan, task: Option<Task>) {

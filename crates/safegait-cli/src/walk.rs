@@ -7,7 +7,7 @@ use clap::Args;
 use safegait::apps::compare_walks::walking_generators;
 use safegait::apps::output::OutputSet;
 use safegait::apps::report::walk_plots::walk_plots;
-use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv};
+use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv, walk_json};
 use safegait::baselines::Method;
 use safegait::walk::{Mode, Overrides, Scenario, WalkResult, walk, walk_with};
 
@@ -44,21 +44,6 @@ pub struct WalkArgs {
     /// lmpc_safe (the baselines of `safegait compare`, named as its JSON keys).
     #[arg(long, default_value = "lc_kmp", value_name = "NAME")]
     pub generator: String,
-}
-
-/// The JSON report: the walk's summary (keys of the issue first: fell, stopped,
-/// final_speed_mps, violation_max_grid, violation_max_dense, cop_outside_support_max_m,
-/// steps, plans, plan_ms {median, max}) plus the scenario's description.
-pub fn json_report(scenario: &Scenario, result: &WalkResult) -> serde_json::Value {
-    let mut v = serde_json::to_value(&result.summary).unwrap_or(serde_json::Value::Null);
-    if let Some(obj) = v.as_object_mut() {
-        obj.insert("description".into(), scenario.description.clone().into());
-        obj.insert(
-            "scenario_file".into(),
-            scenario.path.display().to_string().into(),
-        );
-    }
-    v
 }
 
 fn print_summary(scenario: &Scenario, r: &WalkResult) {
@@ -173,7 +158,7 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
             walk_with(&scenario, &generators, mode, args.out.is_some())?
         }
     };
-    let report = json_report(&scenario, &result);
+    let report = walk_json(&scenario, &result);
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {

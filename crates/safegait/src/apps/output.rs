@@ -1,16 +1,59 @@
-//! Result files: `plan.csv`, `reference.csv`, `footholds.csv`, and an output directory that
-//! is filled completely or not at all.
+//! Result files: `plan.csv`, `reference.csv`, `footholds.csv`, the JSON report of
+//! `safegait plan --json` ([`plan_json`]), and an output directory that is filled completely
+//! or not at all.
 //!
 //! Numbers are written with a fixed precision so identical inputs give identical bytes.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use serde_json::json;
+
+use crate::baselines::Method;
 use crate::learn::skill::Skill;
-use crate::model::InputError;
 use crate::model::robot::Side;
 use crate::model::state::{ETA_COLUMNS, mirror_cov};
+use crate::model::{InputError, Task};
 use crate::plan::Plan;
+
+/// The paper's Tables II-IV for LC-KMP ("Ours") on a task, as the `paper` key of
+/// [`plan_json`] (null without a task).
+fn paper_json(task: Option<Task>) -> serde_json::Value {
+    let Some(task) = task else {
+        return serde_json::Value::Null;
+    };
+    let p = crate::apps::paper::paper_numbers(Method::LcKmp, task);
+    let n = if task == Task::Task1 { 1 } else { 2 };
+    json!({
+        "source": format!("paper Tables II-IV, LC-KMP (Ours), Task {n}"),
+        "desired_point_error_max_m": p.desired_point_error_max_m,
+        "dcm_error_second_step_m": {"max": p.dcm_max_m, "mean": p.dcm_mean_m},
+    })
+}
+
+/// The JSON report of `safegait plan --json` (and `report.json`): the plan's
+/// [`PlanReport`](crate::plan::PlanReport) with the robot's name, the task (`task1`,
+/// `task2` or null), the footholds and support side, and the paper's numbers for the task.
+/// The Python package's `plan.report` is this object.
+pub fn plan_json(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Value {
+    let mut v = serde_json::to_value(&plan.report).unwrap_or(serde_json::Value::Null);
+    if let Some(obj) = v.as_object_mut() {
+        let f = &plan.footholds;
+        obj.insert("robot".into(), json!(robot));
+        obj.insert("task".into(), json!(task.map(|t| t.name())));
+        obj.insert(
+            "footholds".into(),
+            json!({
+                "previous": [f.previous.x, f.previous.y, f.previous.z],
+                "current": [f.current.x, f.current.y, f.current.z],
+                "next": [f.next.x, f.next.y, f.next.z],
+                "support": f.support.name(),
+            }),
+        );
+        obj.insert("paper".into(), paper_json(task));
+    }
+    v
+}
 
 /// `plan.csv`: the plan on its dense 1 ms grid — t, the 9 of eta, the true DCM x/y (eq. 9
 /// with omega of eq. 8), the implied CoP x/y (eq. 7) and the phase (world frame).

@@ -1,13 +1,30 @@
 //! The files of `safegait walk --out DIR`: `trajectory.csv` (every 1 ms tick), `footsteps.csv`,
-//! `plans.csv`, `walk.json` and the SVG plots of [`super::report::walk_plots`]. Numbers have a fixed
-//! precision and rows a fixed order, so identical inputs give identical bytes (except the
-//! plan times in `walk.json`, which are wall-clock measurements).
+//! `plans.csv`, `walk.json` ([`walk_json`], also what `safegait walk --json` prints) and the
+//! SVG plots of [`super::report::walk_plots`]. Numbers have a fixed precision and rows a
+//! fixed order, so identical inputs give identical bytes (except the plan times in
+//! `walk.json`, which are wall-clock measurements).
 
 use std::fmt::Write as _;
 
 use crate::walk::footsteps::Foothold;
 use crate::walk::runner::WalkResult;
 use crate::walk::scenario::Scenario;
+
+/// The JSON report of `safegait walk --json` (and `walk.json`): the walk's summary (keys of
+/// the issue first: fell, stopped, final_speed_mps, violation_max_grid, violation_max_dense,
+/// cop_outside_support_max_m, steps, plans, plan_ms {median, max}) plus the scenario's
+/// description and file. The Python package's `WalkResult.summary` is this object.
+pub fn walk_json(scenario: &Scenario, result: &WalkResult) -> serde_json::Value {
+    let mut v = serde_json::to_value(&result.summary).unwrap_or(serde_json::Value::Null);
+    if let Some(obj) = v.as_object_mut() {
+        obj.insert("description".into(), scenario.description.clone().into());
+        obj.insert(
+            "scenario_file".into(),
+            scenario.path.display().to_string().into(),
+        );
+    }
+    v
+}
 
 /// Columns of `trajectory.csv`.
 pub const TRAJECTORY_COLUMNS: &str = "t,cycle,phase,cx,cy,cz,dcx,dcy,dcz,ddcx,ddcy,ddcz,\

@@ -152,28 +152,7 @@ pub fn parse_demo_csv(text: &str, name: &str) -> Result<ParsedCsv, InputError> {
     let full = slots.len() == 10;
     let mut eta: Vec<Eta> = rows.iter().map(|r| Eta::from_fn(|i, _| r[i + 1])).collect();
     if !full {
-        for axis in 0..3 {
-            let x: Vec<f64> = eta.iter().map(|e| e[axis]).collect();
-            let (v, a) = estimate_derivatives(&t, &x, DERIVATIVE_WINDOW)?;
-            for (k, e) in eta.iter_mut().enumerate() {
-                e[3 + axis] = v[k];
-                e[6 + axis] = a[k];
-            }
-        }
-        // Finite positions can still give non-finite estimates (values near the largest
-        // double, or times closer than round-off): refuse them where they occur.
-        for (k, e) in eta.iter().enumerate() {
-            if let Some(i) = (3..9).find(|&i| !e[i].is_finite()) {
-                return Err(InputError::field(
-                    ETA_COLUMNS[i],
-                    format!(
-                        "the {} estimated from the positions is not finite here: expected positions in metres and times in seconds spaced well above round-off",
-                        if i < 6 { "velocity" } else { "acceleration" }
-                    ),
-                )
-                .at_line(lines[k]));
-            }
-        }
+        fill_derivatives(&t, &mut eta, |e, k| e.at_line(lines[k]))?;
     }
     Ok(ParsedCsv {
         demo: Demonstration {
@@ -245,6 +224,112 @@ fn parse_header(
         .at_line(line_no));
     }
     Ok((line_no, slots, names))
+}
+
+/// Velocities and accelerations of `eta` from its positions, as for a positions-only file:
+/// [`estimate_derivatives`] per axis with [`DERIVATIVE_WINDOW`], then every estimate checked
+/// for being finite. `at(error, k)` locates an error at sample `k` (0-based), e.g. with the
+/// sample's line in a file.
+pub fn fill_derivatives(
+    t: &[f64],
+    eta: &mut [Eta],
+    at: impl Fn(InputError, usize) -> InputError,
+) -> Result<(), InputError> {
+    for axis in 0..3 {
+        let x: Vec<f64> = eta.iter().map(|e| e[axis]).collect();
+        let (v, a) = estimate_derivatives(t, &x, DERIVATIVE_WINDOW)?;
+        for (k, e) in eta.iter_mut().enumerate() {
+            e[3 + axis] = v[k];
+            e[6 + axis] = a[k];
+        }
+    }
+    // Finite positions can still give non-finite estimates (values near the largest
+    // double, or times closer than round-off): refuse them where they occur.
+    for (k, e) in eta.iter().enumerate() {
+        if let Some(i) = (3..9).find(|&i| !e[i].is_finite()) {
+            return Err(at(
+                InputError::field(
+                    ETA_COLUMNS[i],
+                    format!(
+                        "the {} estimated from the positions is not finite here: expected positions in metres and times in seconds spaced well above round-off",
+                        if i < 6 { "velocity" } else { "acceleration" }
+                    ),
+                ),
+                k,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A demonstration from rows of samples held in memory (a NumPy array from the Python
+/// package, a log of your own), checked as a CSV file is: each row is either the full
+/// state `[t, cx, cy, cz, dcx, dcy, dcz, ddcx, ddcy, ddcz]` (10 values: s, m, m/s, m/s^2)
+/// or positions only `[t, cx, cy, cz]` (4 values; velocities and accelerations are then
+/// estimated exactly as for a positions-only file, [`fill_derivatives`]). At least
+/// [`MIN_SAMPLES`] rows, finite values, strictly increasing time. An error names the column
+/// in `field` and the 1-based row in `line`.
+pub fn demonstration_from_rows(name: &str, rows: &[&[f64]]) -> Result<Demonstration, InputError> {
+    let width = rows.first().map_or(10, |r| r.len());
+    if width != 10 && width != 4 {
+        return Err(InputError::new(format!(
+            "a row must hold 10 values (t, c, dc, ddc) or 4 (t, c), got {width}"
+        ))
+        .at_line(1));
+    }
+    if rows.len() < MIN_SAMPLES {
+        return Err(InputError::new(format!(
+            "a demonstration needs at least {MIN_SAMPLES} samples, got {}",
+            rows.len()
+        )));
+    }
+    let names: Vec<&str> = std::iter::once("t")
+        .chain(ETA_COLUMNS.iter().copied())
+        .collect();
+    let mut t = Vec::with_capacity(rows.len());
+    let mut eta = Vec::with_capacity(rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        if row.len() != width {
+            return Err(InputError::new(format!(
+                "expected {width} values as in the first row, got {}",
+                row.len()
+            ))
+            .at_line(k + 1));
+        }
+        if let Some(i) = row.iter().position(|v| !v.is_finite()) {
+            return Err(InputError::field(
+                names[i],
+                format!("must be a finite number, got {}", row[i]),
+            )
+            .at_line(k + 1));
+        }
+        if let Some(&prev) = t.last()
+            && row[0] <= prev
+        {
+            return Err(InputError::field(
+                "t",
+                format!(
+                    "time must increase strictly: {} s after {} s in row {k}",
+                    row[0], prev
+                ),
+            )
+            .at_line(k + 1));
+        }
+        t.push(row[0]);
+        let mut e = Eta::zeros();
+        for i in 1..width {
+            e[i - 1] = row[i];
+        }
+        eta.push(e);
+    }
+    if width == 4 {
+        fill_derivatives(&t, &mut eta, |e, k| e.at_line(k + 1))?;
+    }
+    Ok(Demonstration {
+        name: name.to_string(),
+        t,
+        eta,
+    })
 }
 
 /// Velocities and accelerations of samples `(t_k, x_k)` by a local quadratic least-squares

@@ -31,8 +31,8 @@ pub mod transform;
 mod tests;
 
 pub use csvfile::{
-    DERIVATIVE_WINDOW, MIN_SAMPLES, estimate_derivatives, parse_demo_csv, read_demo_csv,
-    write_demo_csv,
+    DERIVATIVE_WINDOW, MIN_SAMPLES, demonstration_from_rows, estimate_derivatives,
+    fill_derivatives, parse_demo_csv, read_demo_csv, write_demo_csv,
 };
 pub use manifest::MANIFEST;
 pub use preview::{
@@ -97,6 +97,25 @@ pub struct DemoSet {
 }
 
 impl DemoSet {
+    /// A set of demonstrations held in memory, recorded on `source` (its name and step time
+    /// `T`; right foot in support first, in the canonical frame of the module docs), checked
+    /// as [`DemoSet::load_dir`] checks a directory ([`DemoSet::check_windows`]: at least 2
+    /// demonstrations, each covering `[0, 2T]`).
+    pub fn from_demonstrations(
+        source: &crate::model::Robot,
+        demos: Vec<Demonstration>,
+    ) -> Result<DemoSet, InputError> {
+        let set = DemoSet {
+            source_robot: source.name.clone(),
+            step_time_s: source.step_time_s,
+            support: Side::Right,
+            demos,
+            generator: None,
+        };
+        set.check_windows()?;
+        Ok(set)
+    }
+
     /// Number of demonstrations.
     pub fn len(&self) -> usize {
         self.demos.len()
