@@ -16,13 +16,13 @@ use safegait::plan::{GeneratorError, PlanError};
 use safegait::walk::WalkError;
 
 create_exception!(
-    _core,
+    safegait,
     SafegaitError,
     PyException,
     "Base class of every error safegait raises."
 );
 create_exception!(
-    _core,
+    safegait,
     InputError,
     SafegaitError,
     "A malformed, inconsistent or out-of-range input, located as precisely as the format \
@@ -30,7 +30,7 @@ allows: `file` (str or None), `line` (1-based int or None; for an array, its row
 (TOML key, CSV column or argument name, or None) and `message`."
 );
 create_exception!(
-    _core,
+    safegait,
     InfeasibleError,
     SafegaitError,
     "A request that cannot be planned: `step` ('first' or 'second'), `phase` ('ds1', 'ss1', \
@@ -41,21 +41,21 @@ cannot be met, then the rows that prevent it), `constraint` (the first of `bindi
 `source` ('phase_one' or 'certificate')."
 );
 create_exception!(
-    _core,
+    safegait,
     NotCapturableError,
     SafegaitError,
     "The given state cannot start a safe plan: the closest safe plan starts `error_m` metres \
 away from it. `binding`: the rows active at t = 0; `plan`: the plan that was found."
 );
 create_exception!(
-    _core,
+    safegait,
     UnsafePlanError,
     SafegaitError,
     "The plan violates a safety constraint beyond tolerance on the 1 ms grid. It is returned \
 for inspection only: `plan` (a Plan) and `report` (its dict, as `safegait plan --json`)."
 );
 create_exception!(
-    _core,
+    safegait,
     LearnError,
     SafegaitError,
     "Learning a skill failed: `kind` ('too_few_demonstrations', 'too_few_samples', \
@@ -63,7 +63,7 @@ create_exception!(
 samples `needed` and `got`."
 );
 create_exception!(
-    _core,
+    safegait,
     SolverError,
     SafegaitError,
     "A QP solver failed (iteration limit, numerical breakdown)."
@@ -156,6 +156,15 @@ pub fn learn_error(py: Python<'_>, e: &RsLearnError) -> PyErr {
     })
 }
 
+/// The Python argument a request field of the library is given by.
+fn argument(field: &str) -> &str {
+    match field {
+        "initial_state" => "state",
+        "com_heights_m" => "com_heights",
+        other => other,
+    }
+}
+
 /// The exception of a planning error. `make_plan` wraps a plan carried by the error (an
 /// unsafe or not capturable plan) as a Python `Plan`.
 pub fn plan_error(
@@ -165,8 +174,14 @@ pub fn plan_error(
     report_of: impl FnOnce(&Bound<'_, PyAny>) -> PyResult<Py<PyAny>>,
 ) -> PyErr {
     match e {
-        PlanError::Input(e) => input_error(py, &e),
-        PlanError::Infeasible(inf) => infeasible_error(py, &inf),
+        PlanError::Input(mut e) => {
+            e.field = e.field.map(|f| argument(&f).to_string());
+            input_error(py, &e)
+        }
+        PlanError::Infeasible(mut inf) => {
+            inf.field = inf.field.map(|f| argument(&f).to_string());
+            infeasible_error(py, &inf)
+        }
         PlanError::Qp(e) => SolverError::new_err(format!("QP solver: {e}")),
         PlanError::Unsafe { report, plan } => {
             let message = format!(

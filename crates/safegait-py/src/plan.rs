@@ -289,7 +289,7 @@ impl PyPlan {
         }
     }
 
-    /// The task (`"task1"`, `"task2"`) if planned with `task=` or `Footholds.task`, else None.
+    /// The task (`"task1"`, `"task2"`) if planned with `task=` or `Footholds.for_task`, else None.
     #[getter]
     fn task(&self) -> Option<&'static str> {
         self.task.map(|t| t.name())

@@ -181,13 +181,13 @@ impl PyRobot {
 /// `previous` (`d^{i-1}`): where the swing foot lifts off; `current` (`d^i`): the support
 /// foot during the first step; `next` (`d^{i+1}`): where the swing foot lands and the robot
 /// must be able to stop. `support` is `"right"` or `"left"` (the foot on `current`).
-/// `Footholds.task("task2", robot)` gives one of the paper's tasks (its report then names
+/// `Footholds.for_task("task2", robot)` gives one of the paper's tasks (its report then names
 /// the task, as `safegait plan --task`).
 #[pyclass(frozen, module = "safegait._core", name = "Footholds")]
 #[derive(Clone)]
 pub struct PyFootholds {
     pub inner: safegait::Footholds,
-    /// The paper's task these footholds are, if made by `Footholds.task`.
+    /// The paper's task these footholds are, if made by `Footholds.for_task`.
     pub task: Option<Task>,
 }
 
@@ -248,7 +248,7 @@ impl PyFootholds {
     /// One of the paper's tasks (`"task1"`: flat, 0.15 m steps; `"task2"`: 0.25 then
     /// 0.20 m steps, +0.07 then -0.07 m) for `robot`'s step width, right support.
     #[staticmethod]
-    fn task(py: Python<'_>, name: &str, robot: &PyRobot) -> PyResult<Self> {
+    fn for_task(py: Python<'_>, name: &str, robot: &PyRobot) -> PyResult<Self> {
         let t = task(py, name)?;
         Ok(PyFootholds {
             inner: t.footholds(&robot.inner),
@@ -285,9 +285,9 @@ impl PyFootholds {
     fn support(&self) -> &'static str {
         self.inner.support.name()
     }
-    /// `"task1"` / `"task2"` if made by `Footholds.task`, else None.
-    #[getter(task)]
-    fn task_name(&self) -> Option<&'static str> {
+    /// `"task1"` / `"task2"` if made by `Footholds.for_task`, else None.
+    #[getter]
+    fn task(&self) -> Option<&'static str> {
         self.task.map(|t| t.name())
     }
 
