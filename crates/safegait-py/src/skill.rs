@@ -74,22 +74,16 @@ fn demo_from_array(
     })
 }
 
-/// What to learn from: the demonstrations and the robot they were recorded on.
-enum Demos {
-    /// The shipped Walker2 set (the builder's default).
-    Shipped,
-    /// A set with its source robot.
-    Set(DemoSet, Robot),
-}
-
+/// The demonstrations to learn from and the robot they were recorded on; `None` for the
+/// shipped set (the builder's default).
 fn demos_arg(
     py: Python<'_>,
     robot: &Robot,
     demos: Option<&Bound<'_, PyAny>>,
-    source: Option<Robot>,
-) -> PyResult<(Demos, Option<Robot>)> {
+    source: Option<&Robot>,
+) -> PyResult<Option<(DemoSet, Robot)>> {
     let Some(obj) = demos.filter(|d| !d.is_none()) else {
-        return Ok((Demos::Shipped, source));
+        return Ok(None);
     };
     let is_path = obj.is_instance_of::<PyString>() || obj.hasattr("__fspath__").unwrap_or(false);
     if is_path {
@@ -98,11 +92,10 @@ fn demos_arg(
             .detach(|| {
                 guarded(|| match source {
                     Some(src) => DemoSet::load_dir(&dir).and_then(|set| {
-                        set.check_step_time(&src)?;
-                        Ok((Demos::Set(set, src), None))
+                        set.check_step_time(src)?;
+                        Ok(Some((set, src.clone())))
                     }),
-                    None => DemoSet::load_dir_with_source(&dir, Robot::resolve)
-                        .map(|(set, src)| (Demos::Set(set, src), None)),
+                    None => DemoSet::load_dir_with_source(&dir, Robot::resolve).map(Some),
                 })
             })
             .map_err(panic_error)?
@@ -125,9 +118,9 @@ fn demos_arg(
     for (i, item) in items.iter().enumerate() {
         list.push(demo_from_array(py, item, i)?);
     }
-    let source = source.unwrap_or_else(|| robot.clone());
+    let source = source.unwrap_or(robot).clone();
     let set = DemoSet::from_demonstrations(&source, list).map_err(|e| input_error(py, &e))?;
-    Ok((Demos::Set(set, source), None))
+    Ok(Some((set, source)))
 }
 
 #[pymethods]
@@ -195,20 +188,17 @@ impl PySkill {
             Some(s) => Some(robot_arg(py, s, "source_robot")?),
             None => None,
         };
-        let (demos, source) = demos_arg(py, &robot, demos, source)?;
+        let demos = demos_arg(py, &robot, demos, source.as_ref())?;
         let skill = py
             .detach(|| {
                 guarded(|| {
                     let mut builder = Skill::builder(robot)
                         .formulation(formulation)
                         .components(components);
-                    match demos {
-                        Demos::Shipped => {
-                            if let Some(src) = source {
-                                builder = builder.source_robot(src);
-                            }
-                        }
-                        Demos::Set(set, src) => builder = builder.demos(set).source_robot(src),
+                    match (demos, source) {
+                        (Some((set, src)), _) => builder = builder.demos(set).source_robot(src),
+                        (None, Some(src)) => builder = builder.source_robot(src),
+                        (None, None) => {}
                     }
                     builder.learn()
                 })
