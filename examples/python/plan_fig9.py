@@ -42,7 +42,7 @@ def main() -> None:
     t, phase = s["t"], s["phase"]
     report = plan.report
 
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5), constrained_layout=True)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(9, 7.5), constrained_layout=True)
     for axis, (ax, name) in enumerate(zip(axes, "xy")):
         for p, (label, color) in PHASES.items():
             idx = np.flatnonzero(phase == p)
@@ -66,7 +66,8 @@ def main() -> None:
         ax.set_ylabel(f"{name} (m)")
         ax.grid(alpha=0.3)
     axes[1].set_xlabel("t (s)")
-    axes[0].legend(loc="lower right", fontsize=7, ncol=1, framealpha=0.9)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7)
     dcm = report["dcm_error_second_step_m"]
     axes[0].set_title(
         f"LC-KMP, Task 2 ({robot.name}): DCM inside its capture region "

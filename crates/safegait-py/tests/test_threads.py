@@ -3,6 +3,7 @@ threads planning at once give the plans one thread gives."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -98,45 +99,54 @@ def test_one_planner_shared_by_threads(skill: sg.Skill) -> None:
         np.testing.assert_allclose(eta, cold, atol=1e-7)
 
 
-def longest_stall(call) -> tuple[float, float]:
-    """Run ``call`` in a thread while this thread counts; return (the call's duration, the
-    longest time this thread went without running during it)."""
+def stamps_inside(calls: list) -> list[int]:
+    """Run the ``calls`` one after another in a worker thread while this thread takes
+    timestamps; return, per call, how many timestamps fall inside it.
+
+    Taking a timestamp needs the GIL, and the switch interval is set far above the calls'
+    duration, so that the interpreter never takes the GIL from a thread that holds it: a
+    call that held the GIL would see no timestamp at all. With the GIL released, this thread
+    keeps taking them, one every few hundred microseconds.
+    """
+    spans: list[tuple[float, float]] = []
     done = threading.Event()
-    span = [0.0, 0.0]
 
     def target() -> None:
-        span[0] = time.perf_counter()
-        call()
-        span[1] = time.perf_counter()
+        for call in calls:
+            t0 = time.perf_counter()
+            call()
+            spans.append((t0, time.perf_counter()))
         done.set()
 
-    stamps = []
-    worker = threading.Thread(target=target)
-    worker.start()
-    while not done.is_set():
-        stamps.append(time.perf_counter())
-        time.sleep(0.0005)
-    worker.join()
-    inside = [s for s in stamps if span[0] <= s <= span[1]]
-    gaps = np.diff([span[0], *inside, span[1]])
-    return span[1] - span[0], float(gaps.max())
+    stamps: list[float] = []
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(10.0)
+    try:
+        worker = threading.Thread(target=target)
+        worker.start()
+        while not done.is_set():
+            stamps.append(time.perf_counter())
+            time.sleep(0.0002)
+        worker.join()
+    finally:
+        sys.setswitchinterval(interval)
+    s = np.array(stamps)
+    return [int(np.count_nonzero((s > a) & (s < b))) for a, b in spans]
 
 
-def test_learning_and_planning_release_the_gil(walker2: sg.Robot, skill: sg.Skill) -> None:
-    # Learning holds no GIL: this thread keeps running while another learns. (With the
-    # GIL held, the longest stall would be the whole call.)
-    def learns() -> None:
-        for _ in range(5):
-            sg.Skill.learn(walker2)
+def busy_python(seconds: float = 0.003) -> None:
+    """A call that holds the GIL: pure Python for a few milliseconds."""
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        pass
 
-    duration, stall = longest_stall(learns)
-    assert duration > 0.05
-    assert stall < 0.5 * duration, (duration, stall)
-    planner = skill.planner()
 
-    def plans() -> None:
-        for _ in range(40):
-            planner.plan(task="task2")
-
-    duration, stall = longest_stall(plans)
-    assert stall < 0.5 * duration, (duration, stall)
+def test_learning_planning_and_walking_release_the_gil(walker2: sg.Robot) -> None:
+    # The method sees a call that holds the GIL as such.
+    assert sum(stamps_inside([busy_python] * 10)) == 0
+    learns = stamps_inside([lambda: sg.Skill.learn(walker2)] * 4)
+    assert min(learns) >= 3, learns
+    skill = sg.Skill.learn(walker2)
+    plans = stamps_inside([lambda: skill.plan(task="task2")] * 30)  # cold, a few ms each
+    assert sum(plans) >= 10, plans
+    assert stamps_inside([lambda: sg.walk("stone")])[0] >= 5
