@@ -2,7 +2,7 @@
 //! array-likes as fixed-size vectors, rows of samples as NumPy arrays.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
@@ -58,6 +58,13 @@ pub fn finite_array<const N: usize>(
     if obj.is_instance_of::<pyo3::types::PyString>() {
         return Err(bad(format!("expected {what}, got a string")));
     }
+    // A float64 NumPy array: read its memory (no element objects).
+    if let Ok(arr) = obj.cast::<PyArray1<f64>>()
+        && let Ok(ro) = arr.try_readonly()
+        && let Ok(slice) = ro.as_slice()
+    {
+        return checked(slice, &bad, what);
+    }
     let values: Vec<f64> = match obj.extract() {
         Ok(v) => v,
         Err(_) => {
@@ -73,6 +80,15 @@ pub fn finite_array<const N: usize>(
             )));
         }
     };
+    checked(&values, &bad, what)
+}
+
+/// `N` finite values, or the error `bad` makes.
+fn checked<const N: usize>(
+    values: &[f64],
+    bad: &dyn Fn(String) -> PyErr,
+    what: &str,
+) -> PyResult<[f64; N]> {
     if values.len() != N {
         return Err(bad(format!("expected {what}, got {} values", values.len())));
     }
@@ -80,7 +96,7 @@ pub fn finite_array<const N: usize>(
         return Err(bad(format!("values must be finite, got {v}")));
     }
     let mut out = [0.0; N];
-    out.copy_from_slice(&values);
+    out.copy_from_slice(values);
     Ok(out)
 }
 
