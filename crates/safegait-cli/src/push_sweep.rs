@@ -6,6 +6,8 @@ use std::io::{IsTerminal, Write};
 
 use anyhow::Context;
 use clap::Args;
+use safegait::apps::compare_walks::walking_generators;
+use safegait::baselines::Method;
 use safegait::sim::push::PushDirection;
 use safegait::walk::sweep::{DirectionSweep, SweepSettings, default_push_time, sweep_direction};
 use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario};
@@ -45,6 +47,10 @@ pub struct PushSweepArgs {
     /// Replace the scenario's formulation (safegait or paper).
     #[arg(long, value_name = "NAME")]
     pub formulation: Option<String>,
+    /// The walking generator: lc_kmp (default), lqr_dcm, nmpc_sqp, vanilla_lmpc or
+    /// lmpc_safe (as `walk --generator`).
+    #[arg(long, default_value = "lc_kmp", value_name = "NAME")]
+    pub generator: String,
 }
 
 /// A text progress bar on stderr (only when stderr is a terminal, unless forced).
@@ -84,6 +90,10 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         demos: None,
         formulation: args.formulation.clone(),
     };
+    let method: Method = args
+        .generator
+        .parse()
+        .map_err(|e| crate::common::as_flag(e, "--generator"))?;
     let scenario =
         Scenario::resolve(&args.scenario, &overrides).map_err(crate::common::override_flags)?;
     let mass = scenario.mass_kg.ok_or_else(|| {
@@ -136,7 +146,10 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         max_ns: args.max_impulse,
         tolerance_ns: args.tolerance,
     };
-    let bank = GeneratorSet::lc_kmp(&scenario).context("learning the skill")?;
+    let bank = match method {
+        Method::LcKmp => GeneratorSet::lc_kmp(&scenario).context("learning the skill")?,
+        m => walking_generators(m, &scenario)?,
+    };
     let modes = [Mode::ClosedLoop, Mode::OpenLoop];
     // Rough total for the bar: zero, ~6 doublings and ~7 halvings per sweep.
     let mut progress = Progress {
@@ -189,6 +202,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
     let report = json!({
         "scenario": scenario.name,
         "robot": scenario.robot.name,
+        "generator": method.key(),
+        "formulation": scenario.formulation.name,
         "mass_kg": mass,
         "time_s": time,
         "tolerance_Ns": args.tolerance,

@@ -237,6 +237,30 @@ fn push_sweep_reports_closed_and_open_loop_per_direction() {
             assert!(trials.iter().any(|t| t["survived"] == false));
         }
     }
+    assert_eq!(v["generator"], "lc_kmp");
+    // A baseline sweeps the same way (`--generator`, as `walk --generator`).
+    let out = safegait(&[
+        "push-sweep",
+        "coman-push",
+        "--json",
+        "--directions",
+        "forward",
+        "--tolerance",
+        "4",
+        "--generator",
+        "lqr_dcm",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let b = json(&out);
+    assert_eq!(b["generator"], "lqr_dcm");
+    assert!(
+        b["directions"]["forward"]["closed_loop_Ns"]
+            .as_f64()
+            .is_some()
+    );
+    let out = safegait(&["push-sweep", "coman-push", "--generator", "mpc"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--generator"), "{}", stderr(&out));
     let out = safegait(&["push-sweep", "coman-push", "--directions", "up"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--directions"), "{}", stderr(&out));

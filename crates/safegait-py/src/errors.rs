@@ -234,6 +234,18 @@ fn generator_error(py: Python<'_>, e: GeneratorError) -> PyErr {
     }
 }
 
+/// The exception of a baseline generator's plan that failed (`Generator.plan`): input and
+/// infeasibility errors as the planner's, a failed QP or SQP as `SolverError`.
+pub fn generator_plan_error(py: Python<'_>, e: GeneratorError) -> PyErr {
+    match e {
+        GeneratorError::Plan(PlanError::Input(e)) => input_error(py, &e),
+        GeneratorError::Plan(PlanError::Infeasible(inf)) => infeasible_error(py, &inf),
+        GeneratorError::Plan(PlanError::Qp(e)) => SolverError::new_err(format!("QP solver: {e}")),
+        GeneratorError::Other { message, .. } => SolverError::new_err(message),
+        other => SafegaitError::new_err(other.to_string()),
+    }
+}
+
 /// The exception of a walk's error.
 pub fn walk_error(py: Python<'_>, e: WalkError) -> PyErr {
     match e {

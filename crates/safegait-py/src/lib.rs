@@ -5,8 +5,10 @@
 
 mod convert;
 mod errors;
+mod generator;
 mod plan;
 mod robot;
+mod scenario;
 mod skill;
 mod walk;
 
@@ -19,12 +21,23 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BUILTIN_ROBOTS", safegait::Robot::BUILTIN.to_vec())?;
     m.add("BUILTIN_SCENARIOS", safegait::walk::BUILTIN.to_vec())?;
     m.add("TASKS", vec!["task1", "task2"])?;
+    m.add(
+        "BASELINES",
+        safegait::baselines::Method::ALL
+            .iter()
+            .filter(|m| **m != safegait::baselines::Method::LcKmp)
+            .map(|m| m.key())
+            .collect::<Vec<_>>(),
+    )?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<robot::PyFootholds>()?;
     m.add_class::<skill::PySkill>()?;
     m.add_class::<plan::PyPlanner>()?;
     m.add_class::<plan::PyPlan>()?;
     m.add_class::<walk::PyWalkResult>()?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<generator::PyGenerator>()?;
+    m.add_class::<generator::PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(walk::walk, m)?)?;
     m.add_function(wrap_pyfunction!(walk::compare, m)?)?;
     errors::register(m)?;

@@ -11,7 +11,7 @@ use safegait::constraints::Phase;
 use safegait::learn::Skill;
 use safegait::learn::skill::time_grid;
 use safegait::model::{Eta, PlanRequest};
-use safegait::plan::{Plan, Planner};
+use safegait::plan::{Plan, Planner, PlannerSettings};
 
 use crate::convert::{array1, array2, finite_array, json_to_py, names_array};
 use crate::errors::{guarded, input_error, panic_error, plan_error};
@@ -21,7 +21,7 @@ use crate::robot::{PyFootholds, PyRobot, task as task_arg};
 #[allow(clippy::too_many_arguments)]
 pub fn plan_args(
     py: Python<'_>,
-    skill: &Skill,
+    robot: &safegait::Robot,
     previous: Option<&Bound<'_, PyAny>>,
     current: Option<&Bound<'_, PyAny>>,
     next: Option<&Bound<'_, PyAny>>,
@@ -53,7 +53,7 @@ pub fn plan_args(
                 ));
             }
             let t = task_arg(py, name)?;
-            (t.footholds(skill.robot()), Some(t))
+            (t.footholds(robot), Some(t))
         }
         (Some(_), Some(_)) => {
             return Err(input_error(
@@ -110,8 +110,13 @@ pub struct PyPlanner {
 
 impl PyPlanner {
     pub fn new(skill: &Arc<Skill>) -> Self {
+        Self::with_settings(skill, PlannerSettings::default())
+    }
+
+    /// A planner with `settings` (e.g. `project_uncapturable_state` on, as the walk plans).
+    pub fn with_settings(skill: &Arc<Skill>, settings: PlannerSettings) -> Self {
         PyPlanner {
-            inner: Mutex::new(skill.planner()),
+            inner: Mutex::new(skill.planner_with(settings)),
             skill: Arc::clone(skill),
         }
     }
@@ -195,7 +200,7 @@ impl PyPlanner {
     ) -> PyResult<PyPlan> {
         let (request, task) = plan_args(
             py,
-            &self.skill,
+            self.skill.robot(),
             previous,
             current,
             next,
@@ -255,7 +260,7 @@ impl PyPlan {
 }
 
 /// Names of the phases in index order.
-const PHASES: [&str; 4] = ["ds1", "ss1", "ds2", "ss2"];
+pub const PHASES: [&str; 4] = ["ds1", "ss1", "ds2", "ss2"];
 
 #[pymethods]
 impl PyPlan {

@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyList, PyString, PyTuple};
 use safegait::demos::{DemoSet, Demonstration, demonstration_from_rows};
 use safegait::learn::{Formulation, Skill};
+use safegait::plan::PlannerSettings;
 use safegait::{InputError as RsInputError, Robot};
 
 use crate::convert::{array1, array2};
@@ -210,8 +211,21 @@ impl PySkill {
 
     /// A reusable, warm-starting planner sharing this skill (use one per thread; a planner
     /// used from several threads serialises their calls).
-    fn planner(&self) -> PyPlanner {
-        PyPlanner::new(&self.inner)
+    ///
+    /// Args:
+    ///     project_uncapturable_state: what to do with a `state` whose DCM lies outside the
+    ///         capture region at t = 0 (a pushed robot). False (default): refuse it
+    ///         (`InfeasibleError`). True, as `safegait walk` plans: move it to the nearest
+    ///         capturable state by a change of its CoM velocity only, plan from there and
+    ///         raise `NotCapturableError`, whose `plan` is that closest safe plan and
+    ///         `error_m` the distance of its start from the state.
+    #[pyo3(signature = (*, project_uncapturable_state = false))]
+    fn planner(&self, project_uncapturable_state: bool) -> PyPlanner {
+        let settings = PlannerSettings {
+            project_uncapturable_state,
+            ..PlannerSettings::default()
+        };
+        PyPlanner::with_settings(&self.inner, settings)
     }
 
     /// One plan with a planner of its own (cold start); arguments as `Planner.plan`.
@@ -231,7 +245,7 @@ impl PySkill {
         let planner = PyPlanner::new(&self.inner);
         let (request, task) = plan_args(
             py,
-            &self.inner,
+            self.inner.robot(),
             previous,
             current,
             next,

@@ -140,7 +140,7 @@ impl PyWalkResult {
 }
 
 /// A scenario from a name, a path or TOML text.
-fn scenario_arg(
+pub(crate) fn scenario_arg(
     py: Python<'_>,
     obj: &Bound<'_, PyAny>,
     overrides: &Overrides,

@@ -1,9 +1,10 @@
 """Whole-body check: the Unitree G1 in MuJoCo walks safegait's plans (issue 21).
 
 Needs the PyPI packages mujoco, example-robot-data, numpy, scipy, quadprog (and
-matplotlib for the plots); the walk test also needs the safegait CLI
-(target/release/safegait, or SAFEGAIT_BIN). Figures are recomputed here from the raw
-per-tick rows and from safegait's own trajectory.csv, not read from the summary.
+matplotlib for the plots) and the installed safegait wheel; the CLI plan source's test
+also needs the safegait CLI (target/release/safegait, or SAFEGAIT_BIN). Figures are
+recomputed here from the raw per-tick rows and from the plans themselves, not read from
+the summary.
 """
 
 from __future__ import annotations
@@ -236,47 +237,16 @@ def _read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
         return list(r.fieldnames or []), list(r)
 
 
-@pytest.mark.skipif(not safegait_binary().is_file(), reason="target/release/safegait not built")
-def test_walk_g1_flat(tmp_path: Path) -> None:
-    from safegait.mujoco.plan_source import CliWalkPlanSource
-
-    plan_dir = tmp_path / "plan"
-    source = CliWalkPlanSource(REPO_ROOT / "scenarios" / "g1-flat.toml", out_dir=plan_dir)
-    result = walk(source, WalkConfig(record_frames=0))
-    rows = result.rows
-    col = {c: i for i, c in enumerate(TRAJECTORY_COLUMNS)}
-    t = rows[:, col["t"]]
-    walking = t >= 0
-
-    # no fall: pelvis high, torso upright, only the soles touched the ground
-    assert not result.summary["fell"]
-    assert rows[:, col["pelvis_z"]].min() > 0.6
-    assert rows[:, col["torso_tilt_deg"]].max() < 10.0
-    assert t[-1] >= source.duration + 1.0  # walked the whole plan and held
-
-    # at least 6 steps: touchdowns counted from the measured contact flags
-    touchdowns = 0
+def _touchdowns(rows: np.ndarray, col: dict[str, int], walking: np.ndarray) -> int:
+    n = 0
     for s in SIDES:
         c = rows[walking, col[f"{s}_contact"]] > 0.5
-        touchdowns += int(np.sum(~c[:-1] & c[1:]))
-    assert touchdowns >= 6
+        n += int(np.sum(~c[:-1] & c[1:]))
+    return n
 
-    # the reference tracked is safegait's planned CoM (its trajectory.csv, read here)
-    names, plan_rows = _read_csv(plan_dir / "trajectory.csv")
-    plan_t = np.array([float(r["t"]) for r in plan_rows])
-    plan_c = np.array([[float(r[f"ref_c{a}"]) for a in "xyz"] for r in plan_rows])
-    idx = np.clip(np.round(t[walking] / 0.001).astype(int), 0, len(plan_t) - 1)
-    assert np.allclose(rows[walking, col["ref_cx"] : col["ref_cx"] + 3], plan_c[idx], atol=1e-9)
-    c_meas = rows[walking, col["cx"] : col["cx"] + 3]
-    err = np.linalg.norm(c_meas - plan_c[idx], axis=1)
-    assert err.max() < 0.02
-    assert np.sqrt(np.mean(err**2)) < 0.01
 
-    # the walk went where the plan goes: 1 m forward
-    assert c_meas[-1, 0] == pytest.approx(plan_c[-1, 0], abs=0.02)
-    assert c_meas[-1, 0] > 0.9
-
-    # CoP from the contact forces inside the foot patches of the feet in contact
+def _cop_outside(rows: np.ndarray, col: dict[str, int], walking: np.ndarray) -> np.ndarray:
+    """The measured CoP's distance outside the robot-file patches of the feet in contact."""
     patch = (-0.05, 0.10, -0.025, 0.025)
     outside = []
     for k in np.flatnonzero(walking):
@@ -291,7 +261,59 @@ def test_walk_g1_flat(tmp_path: Path) -> None:
         if not corners:  # a touch below the 5 N contact threshold
             continue
         outside.append(distance_outside(cop, convex_hull(np.vstack(corners))))
-    outside = np.array(outside)
+    return np.array(outside)
+
+
+def test_walk_g1_flat_replanning_from_the_measured_state() -> None:
+    """g1-flat (10 steps) with the bindings plan source: safegait's Python package plans
+    every cycle from the G1's measured CoM state. No fall, at least 6 steps, the CoM on the
+    plans, the CoP in the feet, stopped with the DCM where the plan ends."""
+    pytest.importorskip("safegait._core")
+    from safegait.mujoco.plan_source import BindingsPlanSource
+
+    source = BindingsPlanSource(REPO_ROOT / "scenarios" / "g1-flat.toml")
+    result = walk(source, WalkConfig(record_frames=0))
+    rows = result.rows
+    col = {c: i for i, c in enumerate(TRAJECTORY_COLUMNS)}
+    t = rows[:, col["t"]]
+    walking = t >= 0
+    s = result.summary
+
+    # no fall: pelvis high, torso upright, only the soles touched the ground
+    assert not s["fell"], s["fall_reason"]
+    assert rows[:, col["pelvis_z"]].min() > 0.6
+    assert rows[:, col["torso_tilt_deg"]].max() < 10.0
+    assert t[-1] >= source.duration + 1.0  # walked the whole plan and held
+    assert _touchdowns(rows, col, walking) >= 6
+
+    # every cycle was replanned from the measured state, which the new plan starts at
+    starts = source.cycle_starts
+    assert len(source.replans) == len(starts) == 11
+    c_meas = rows[:, col["cx"] : col["cx"] + 3]
+    for r, t0 in zip(source.replans, starts):
+        k = int(np.flatnonzero(np.isclose(t, t0, atol=1e-6))[0])
+        assert np.allclose(r["state"][:3], c_meas[k], atol=1e-12)
+    for cp in source.plans:
+        assert cp.requested_state is not None and cp.verified
+        gap = np.linalg.norm(cp.samples["com"][0] - cp.requested_state[:3])
+        assert gap < (0.01 if cp.outcome == "not_capturable" else 1.5e-3)
+    # the reference tracked is the executed plan's own CoM (evaluated here per tick)
+    ref = rows[:, col["ref_cx"] : col["ref_cx"] + 3]
+    for k in np.flatnonzero(walking)[::97]:
+        j = max(i for i, t0 in enumerate(starts) if t[k] >= t0 - 1e-9)
+        tau = min(t[k] - starts[j], source.plans[j].plan.duration)
+        assert np.allclose(ref[k], source.plans[j].plan.eval(tau)[:3], atol=1e-9)
+
+    # CoM tracking against the plans
+    err = np.linalg.norm(c_meas[walking] - ref[walking], axis=1)
+    assert err.max() < 0.02
+    assert np.sqrt(np.mean(err**2)) < 0.01
+    # the walk went where the plan goes: 1 m forward
+    assert c_meas[-1, 0] == pytest.approx(ref[-1, 0], abs=0.02)
+    assert c_meas[-1, 0] > 0.9
+
+    # CoP from the contact forces inside the foot patches of the feet in contact
+    outside = _cop_outside(rows, col, walking)
     assert len(outside) > 0.9 * walking.sum()
     assert np.percentile(outside, 99.5) < 0.005
     assert outside.max() < 0.03
@@ -302,8 +324,41 @@ def test_walk_g1_flat(tmp_path: Path) -> None:
     last = rows[-1]
     assert last[col["left_contact"]] > 0.5 and last[col["right_contact"]] > 0.5
     xi = last[col["cx"] : col["cx"] + 2] + last[col["dcx"] : col["dcx"] + 2] / last[col["omega"]]
+    patch = (-0.05, 0.10, -0.025, 0.025)
     corners = [patch_corners(last[col[f"{s}_x"] : col[f"{s}_x"] + 3], 0.0, patch, s) for s in SIDES]
     assert distance_outside(xi, convex_hull(np.vstack(corners))) == 0.0
-    # DCM at the stop close to the plan's final DCM (from safegait's own file)
-    xi_plan = np.array([float(plan_rows[-1]["dcm_ref_x"]), float(plan_rows[-1]["dcm_ref_y"])])
+    # DCM at the stop close to where the last plan ends (at rest: its CoM)
+    xi_plan = source.plans[-1].samples["com"][-1, :2]
     assert np.linalg.norm(xi - xi_plan) < 0.01
+    assert s["stopped"] and s["replanning"]["replans"] == 11
+
+    # the controller's time per 1 kHz tick (reported, loosely bounded: a shared machine)
+    ms = rows[:, col["controller_ms"]]
+    median, p99 = float(np.median(ms)), float(np.percentile(ms, 99))
+    print(f"\ncontroller per 1 kHz tick: median {median:.2f} ms, p99 {p99:.2f} ms")
+    assert median < 20.0
+
+
+@pytest.mark.skipif(not safegait_binary().is_file(), reason="target/release/safegait not built")
+def test_walk_g1_flat_cli_plans(tmp_path: Path) -> None:
+    """The CLI plan source (`--plan-source cli`): the plans of `safegait walk`, read from
+    its files; four steps."""
+    from safegait.mujoco.plan_source import CliWalkPlanSource
+
+    plan_dir = tmp_path / "plan"
+    source = CliWalkPlanSource(REPO_ROOT / "scenarios" / "g1-flat.toml", out_dir=plan_dir)
+    result = walk(source, WalkConfig(record_frames=0, max_steps=4))
+    rows = result.rows
+    col = {c: i for i, c in enumerate(TRAJECTORY_COLUMNS)}
+    t = rows[:, col["t"]]
+    walking = t >= 0
+    assert not result.summary["fell"]
+    assert _touchdowns(rows, col, walking) >= 4
+    # the reference tracked is safegait's planned CoM (its trajectory.csv, read here)
+    names, plan_rows = _read_csv(plan_dir / "trajectory.csv")
+    plan_t = np.array([float(r["t"]) for r in plan_rows])
+    plan_c = np.array([[float(r[f"ref_c{a}"]) for a in "xyz"] for r in plan_rows])
+    idx = np.clip(np.round(t[walking] / 0.001).astype(int), 0, len(plan_t) - 1)
+    assert np.allclose(rows[walking, col["ref_cx"] : col["ref_cx"] + 3], plan_c[idx], atol=1e-9)
+    err = np.linalg.norm(rows[walking, col["cx"] : col["cx"] + 3] - plan_c[idx], axis=1)
+    assert err.max() < 0.02

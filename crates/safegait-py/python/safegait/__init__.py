@@ -68,10 +68,12 @@ def _ensure_core() -> None:
 _ensure_core()
 
 from ._core import (  # noqa: E402
+    BASELINES,
     BUILTIN_ROBOTS,
     BUILTIN_SCENARIOS,
     TASKS,
     Footholds,
+    Generator,
     InfeasibleError,
     InputError,
     LearnError,
@@ -80,8 +82,10 @@ from ._core import (  # noqa: E402
     Planner,
     Robot,
     SafegaitError,
+    Scenario,
     Skill,
     SolverError,
+    Trajectory,
     UnsafePlanError,
     WalkResult,
     __version__,
@@ -90,10 +94,12 @@ from ._core import (  # noqa: E402
 )
 
 __all__ = [
+    "BASELINES",
     "BUILTIN_ROBOTS",
     "BUILTIN_SCENARIOS",
     "TASKS",
     "Footholds",
+    "Generator",
     "InfeasibleError",
     "InputError",
     "LearnError",
@@ -102,8 +108,10 @@ __all__ = [
     "Planner",
     "Robot",
     "SafegaitError",
+    "Scenario",
     "Skill",
     "SolverError",
+    "Trajectory",
     "UnsafePlanError",
     "WalkResult",
     "__version__",

@@ -20,6 +20,8 @@ BUILTIN_SCENARIOS: list[str]
 """Names `walk` knows without a file: ``stone``, ``stairs``, ``stretch``, ``coman-*``."""
 TASKS: list[str]
 """The paper's tasks: ``task1`` (flat, 0.15 m steps), ``task2`` (0.25 / 0.20 m, +/-0.07 m)."""
+BASELINES: list[str]
+"""The baselines `Generator` builds: ``vanilla_lmpc``, ``lmpc_safe``, ``nmpc_sqp``, ``lqr_dcm``."""
 
 FloatArray = npt.NDArray[np.float64]
 Vec3 = Union[Sequence[float], FloatArray]
@@ -248,8 +250,16 @@ class Skill:
                 demonstrations, unknown formulation.
             LearnError: data that cannot be learned.
         """
-    def planner(self) -> Planner:
-        """A reusable, warm-starting planner sharing this skill (one per thread)."""
+    def planner(self, *, project_uncapturable_state: bool = False) -> Planner:
+        """A reusable, warm-starting planner sharing this skill (one per thread).
+
+        Args:
+            project_uncapturable_state: a ``state`` whose DCM is outside the capture region
+                at t = 0 (a pushed robot) is refused (``InfeasibleError``) when False; when
+                True (as ``safegait walk`` plans) it is moved to the nearest capturable state
+                by a change of its CoM velocity, planned from, and ``NotCapturableError`` is
+                raised with that closest safe plan as ``plan`` and ``error_m``.
+        """
     def plan(
         self,
         previous: Union[None, Vec3, Footholds] = None,
@@ -386,6 +396,147 @@ class WalkResult:
     right_foot: FloatArray
     left_contact: npt.NDArray[np.bool_]
     right_contact: npt.NDArray[np.bool_]
+
+class Scenario:
+    """A walking scenario as the library reads it (docs/scenarios.md): footholds, start,
+    pushes, brake, robot and skill, for walking it in another simulator."""
+
+    @staticmethod
+    def load(
+        scenario: Union[PathLike, str],
+        *,
+        robot: Optional[str] = None,
+        demos: Optional[PathLike] = None,
+        formulation: Optional[str] = None,
+    ) -> Scenario:
+        """A built-in name, a scenario TOML file, or TOML text; the keywords replace the
+        scenario's robot, demonstrations and formulation (as the CLI's flags).
+
+        Raises:
+            InputError: an unknown scenario or a malformed file (``file``, ``line``, ``field``).
+        """
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def path(self) -> str: ...
+    @property
+    def robot(self) -> Robot:
+        """The robot that walks."""
+    @property
+    def source_robot(self) -> Robot:
+        """The robot the demonstrations were recorded on (Remark 3 scales them)."""
+    @property
+    def formulation(self) -> str:
+        """``safegait`` or ``paper``."""
+    @property
+    def components(self) -> int:
+        """GMM components of the skill."""
+    def demonstrations(self) -> list[FloatArray]:
+        """The demonstrations as recorded on ``source_robot``: arrays (n, 10) ``t, c, dc,
+        ddc`` (canonical frame, right support first), as ``Skill.learn(demos=...)`` takes."""
+    @property
+    def mass_kg(self) -> Optional[float]:
+        """Mass for the impulses of the pushes (kg)."""
+    @property
+    def footholds(self) -> list[dict[str, Any]]:
+        """Every foothold in order: ``index``, ``position`` [x, y, z] (m), ``side``,
+        ``step_time_s``, ``double_support_ratio``, ``com_height_m``. Cycle k plans
+        footholds k, k+1, k+2 (support on k+1)."""
+    @property
+    def initial_state(self) -> Optional[FloatArray]:
+        """[c, dc, ddc] the first plan starts from (at rest), or None (starts walking)."""
+    @property
+    def cycles(self) -> int:
+        """Two-step plans without a brake (footholds minus 2)."""
+    @property
+    def cycle_starts(self) -> list[float]:
+        """Start time of every cycle without a brake (s)."""
+    @property
+    def brake_time_s(self) -> Optional[float]:
+        """The first cycle starting at or after it is the last plan (run to 2T)."""
+    @property
+    def pushes(self) -> list[dict[str, Any]]:
+        """``time_s``, ``delta_v_mps`` [x, y] (m/s), ``impulse_Ns`` (or None), ``direction``."""
+    @property
+    def push_sweep_time_s(self) -> float:
+        """The push time of ``safegait push-sweep``: the first push, else mid single support
+        of the middle cycle (s)."""
+
+class Generator:
+    """A baseline of the paper's comparisons (``vanilla_lmpc``, ``lmpc_safe``, ``nmpc_sqp``,
+    ``lqr_dcm``) for one robot, planning two steps like `Planner.plan`. LC-KMP is learned:
+    use ``Skill.learn(...).planner()``."""
+
+    def __init__(
+        self, method: str, robot: Union[Robot, PathLike], formulation: str = "safegait"
+    ) -> None:
+        """Build ``method`` for ``robot``; ``formulation`` names the rows each plan is
+        verified against (and the DCM bounds of `Trajectory.dcm_bounds`).
+
+        Raises:
+            InputError: an unknown method or formulation, or ``lc_kmp``.
+        """
+    def plan(
+        self,
+        previous: Union[None, Vec3, Footholds] = None,
+        current: Optional[Vec3] = None,
+        next: Optional[Vec3] = None,
+        support: Side = "right",
+        state: Optional[State] = None,
+        *,
+        com_heights: Optional[Vec3] = None,
+    ) -> Trajectory:
+        """Plan two steps (releases the GIL); arguments as `Planner.plan`.
+
+        Raises:
+            InputError: malformed arguments or unreachable footholds.
+            SolverError: the method's QP or SQP failed.
+        """
+    @property
+    def name(self) -> str: ...
+    @property
+    def label(self) -> str:
+        """With the paper's reference, e.g. ``vanilla LMPC [43]``."""
+    @property
+    def formulation(self) -> str: ...
+    @property
+    def robot(self) -> Robot: ...
+
+class Trajectory:
+    """A baseline's two-step CoM trajectory over [0, 2T] (world frame) with its rows'
+    phases, DCM bounds and support heights, and the walk's check of it."""
+
+    @property
+    def duration(self) -> float:
+        """2T (s)."""
+    @property
+    def generator(self) -> str: ...
+    @property
+    def footholds(self) -> Footholds: ...
+    @property
+    def outcome(self) -> Literal["planned", "not_capturable"]: ...
+    @property
+    def error_m(self) -> Optional[float]:
+        """Distance of the start from the requested state when not capturable (m)."""
+    @property
+    def verified(self) -> bool:
+        """No row of the formulation violated on the 1 ms grid (a baseline may violate)."""
+    @property
+    def report(self) -> dict[str, Any]:
+        """``verified``, ``violation_max_grid``, ``violation_max_dense``,
+        ``cop_outside_support_max_m``, ``desired_point_error_max_m``, ``plan_ms``,
+        ``generator``, ``formulation``, ``outcome``, ``stats``."""
+    def eval(self, t: float) -> FloatArray:
+        """eta(t) = [c, dc, ddc] at t (s, clamped to [0, 2T]), shape (9,)."""
+    def phase(self, t: float) -> Literal["ds1", "ss1", "ds2", "ss2"]: ...
+    def dcm_bounds(self, t: float) -> Tuple[Tuple[float, float], Tuple[float, float]]:
+        """((x_lo, x_hi), (y_lo, y_hi)) (m, eqs. 19-22)."""
+    def support_z(self, t: float) -> float:
+        """The support height under the CoM (m), as omega (eq. 8) uses it."""
+    def sample(self, dt: float = 0.001) -> dict[str, npt.NDArray[Any]]:
+        """The keys of `Plan.sample` every ``dt`` seconds over [0, 2T]."""
 
 def walk(
     scenario: Union[PathLike, str],

@@ -20,7 +20,7 @@ use crate::sim::vhip::{Vhip, VhipInput, VhipState};
 
 use super::generators::GeneratorSet;
 use super::horizon::{CyclePlan, plan_cycle};
-use super::scenario::{Scenario, StartState, TICK_S};
+use super::scenario::{Scenario, TICK_S};
 use crate::plan::{GeneratorError, Outcome};
 
 /// Whether replanning starts from the measured (simulated) state.
@@ -309,20 +309,7 @@ impl<'a> Walker<'a> {
         record: bool,
     ) -> Result<Walker<'a>, WalkError> {
         let fh = &scenario.footholds;
-        let initial = match scenario.start {
-            StartState::Walking => None,
-            StartState::Rest { weight_shift_m } => {
-                let (a, b) = (fh[0].pos(), fh[1].pos());
-                let mid = (a + b) / 2.0;
-                let d = Vector2::new(b.x - mid.x, b.y - mid.y);
-                let u = if d.norm() > 0.0 { d / d.norm() } else { d };
-                let mut e = Eta::zeros();
-                e[0] = mid.x + u.x * weight_shift_m;
-                e[1] = mid.y + u.y * weight_shift_m;
-                e[2] = a.z + fh[0].com_height_m;
-                Some(e)
-            }
-        };
+        let initial = scenario.initial_state();
         let final_plan = scenario.cycles() == 1 || scenario.brake_time_s.is_some_and(|b| b <= 0.0);
         let first = plan_cycle(
             generators,

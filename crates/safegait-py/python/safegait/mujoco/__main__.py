@@ -25,8 +25,15 @@ def main(argv: list[str] | None = None) -> int:
     w.add_argument(
         "--plan-dir", type=Path, default=None, help="keep safegait walk's own output here"
     )
+    _source_args(w)
+    w.add_argument(
+        "--vhip",
+        action="store_true",
+        help="bindings source: also walk the scenario in safegait's VHIP (sg.walk) for walk.json",
+    )
     w.add_argument("--no-frames", action="store_true")
     w.add_argument("--no-plots", action="store_true")
+    w.add_argument("--png", action="store_true", help="also write the plots as PNG")
     w.add_argument("--json", action="store_true", help="print walk.json to stdout")
     w.add_argument("--quiet", action="store_true")
     p = sub.add_parser(
@@ -41,22 +48,47 @@ def main(argv: list[str] | None = None) -> int:
         help="N s; default: the VHIP's closed-loop limit (safegait push-sweep)",
     )
     p.add_argument("--tolerance", type=float, default=0.25)
+    p.add_argument(
+        "--modes",
+        default="replan,open_loop",
+        help="comma-separated: replan (bindings, replanning from the measured state), "
+        "open_loop (bindings, no replanning), cli_closed_loop (the CLI re-plans with the push "
+        "around its VHIP); default replan,open_loop",
+    )
+    _source_args(p, sweep=True)
     p.add_argument("--out", type=Path, default=None, help="write push_sweep.json here")
     args = ap.parse_args(argv)
 
     from .plan_source import resolve_scenario, safegait_binary
-    from .run import WalkConfig, push_sweep, run_scenario
+    from .run import SourceConfig, WalkConfig, push_sweep, run_scenario
 
     if args.command == "walk":
-        r = run_scenario(
-            args.scenario,
-            args.out,
-            WalkConfig(solver=args.solver),
-            plots=not args.no_plots,
-            frames=not args.no_frames,
-            progress=not args.quiet and not args.json,
-            plan_dir=args.plan_dir,
-        )
+        if args.plan_source == "cli" and not args.replan:
+            ap.error("--no-replan applies to the bindings plan source")
+        from safegait import SafegaitError
+
+        try:
+            r = run_scenario(
+                args.scenario,
+                args.out,
+                WalkConfig(solver=args.solver),
+                plots=not args.no_plots,
+                frames=not args.no_frames,
+                progress=not args.quiet and not args.json,
+                plan_dir=args.plan_dir,
+                png=args.png,
+                source_config=SourceConfig(
+                    args.plan_source,
+                    args.formulation,
+                    args.generator,
+                    args.replan,
+                    args.vhip,
+                    args.execute_unsafe,
+                ),
+            )
+        except SafegaitError as e:  # no plan to walk (e.g. the first plan is unsafe)
+            print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+            return 2
         s = r.summary
         if args.json:
             print(json.dumps(s, indent=2, sort_keys=True, default=str))
@@ -69,28 +101,43 @@ def main(argv: list[str] | None = None) -> int:
                 f"{s['dcm_error_at_stop_m']:.4f} m, controller {s['controller_ms']['median']:.2f} ms median "
                 f"{s['controller_ms']['p99']:.2f} ms p99 -> {args.out}"
             )
+            rp = s.get("replanning")
+            if rp:
+                print(
+                    f"  {rp['generator']} ({rp['formulation']}): {rp['replans']} replans from the "
+                    f"measured state, {rp['not_capturable']} not capturable, "
+                    f"{rp['failed_replans']} failed, {rp['unverified_plans']} unverified plans, "
+                    f"plan {rp['plan_ms']['median']:.2f} ms median"
+                )
         return 0 if (not s["fell"] and s["stopped"]) else 3
 
     path = resolve_scenario(args.scenario)
     vhip = None
     upper = args.upper
-    proc = subprocess.run(
-        [str(safegait_binary()), "push-sweep", str(path), "--json"],
-        capture_output=True,
-        text=True,
-        check=False,
+    cmd = [str(safegait_binary()), "push-sweep", str(path), "--json", "--directions", "forward"]
+    if args.formulation:
+        cmd += ["--formulation", args.formulation]
+    if args.generator == "lc_kmp":
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if proc.returncode == 0:
+            vhip = json.loads(proc.stdout)
+            fwd = vhip["directions"]["forward"]["closed_loop"]
+            if upper is None:
+                upper = float(fwd["smallest_failed_Ns"] or fwd["largest_survived_Ns"])
+        elif upper is None:
+            print(f"safegait push-sweep failed: {proc.stderr.strip()}", file=sys.stderr)
+            return 2
+    if upper is None or upper <= 0.0:
+        upper = 4.0
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    res: dict = {"direction": "forward", "upper_start_Ns": upper}
+    src = SourceConfig(
+        "bindings", args.formulation, args.generator, execute_unsafe=args.execute_unsafe
     )
-    if proc.returncode == 0:
-        vhip = json.loads(proc.stdout)
-        fwd = vhip["directions"]["forward"]["closed_loop"]
-        if upper is None:
-            upper = float(fwd["smallest_failed_Ns"] or fwd["largest_survived_Ns"])
-    if upper is None:
-        print(f"safegait push-sweep failed: {proc.stderr.strip()}", file=sys.stderr)
-        return 2
-    res = {"direction": "forward", "upper_start_Ns": upper}
-    for mode in ("closed_loop", "open_loop"):
-        res[mode] = push_sweep(args.scenario, upper, args.tolerance, progress=True, mode=mode)
+    for mode in modes:
+        res[mode] = push_sweep(
+            args.scenario, upper, args.tolerance, progress=True, mode=mode, source=src
+        )
     if vhip is not None:
         res["vhip"] = {
             "time_s": vhip.get("time_s"),
@@ -110,6 +157,41 @@ def main(argv: list[str] | None = None) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "push_sweep.json").write_text(json.dumps(res, indent=2) + "\n")
     return 0
+
+
+def _source_args(p: argparse.ArgumentParser, sweep: bool = False) -> None:
+    if not sweep:
+        p.add_argument(
+            "--plan-source",
+            default="bindings",
+            choices=["bindings", "cli"],
+            help="bindings (default): safegait's Python package, replanning every cycle from "
+            "the G1's measured CoM state; cli: the plans of `safegait walk` around its VHIP",
+        )
+    p.add_argument(
+        "--formulation",
+        default=None,
+        choices=["safegait", "paper"],
+        help="replace the scenario's formulation",
+    )
+    p.add_argument(
+        "--generator",
+        default="lc_kmp",
+        help="lc_kmp (default) or a baseline: vanilla_lmpc, lmpc_safe, nmpc_sqp, lqr_dcm",
+    )
+    p.add_argument(
+        "--execute-unsafe",
+        action="store_true",
+        help="bindings: execute LC-KMP plans that fail safegait's check (e.g. the paper's "
+        "formulation on the G1) instead of refusing them; each is recorded",
+    )
+    if not sweep:
+        p.add_argument(
+            "--no-replan",
+            dest="replan",
+            action="store_false",
+            help="bindings: plan each cycle from the previous plan's state at T (open loop)",
+        )
 
 
 if __name__ == "__main__":

@@ -20,7 +20,8 @@ def _col(result: "WalkResult", name: str) -> np.ndarray:
     return result.rows[:, TRAJECTORY_COLUMNS.index(name)]
 
 
-def write_plots(result: "WalkResult", out: Path) -> list[Path]:
+def write_plots(result: "WalkResult", out: Path, png: bool = False) -> list[Path]:
+    """The SVG plots (and PNG copies at 100 dpi with `png`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -43,6 +44,8 @@ def write_plots(result: "WalkResult", out: Path) -> list[Path]:
     fig.tight_layout()
     p = out / "mujoco_com.svg"
     fig.savefig(p)
+    if png:
+        fig.savefig(p.with_suffix(".png"), dpi=100)
     plt.close(fig)
     written.append(p)
 
@@ -66,6 +69,8 @@ def write_plots(result: "WalkResult", out: Path) -> list[Path]:
     fig.tight_layout()
     p = out / "mujoco_dcm.svg"
     fig.savefig(p)
+    if png:
+        fig.savefig(p.with_suffix(".png"), dpi=100)
     plt.close(fig)
     written.append(p)
 
@@ -86,6 +91,8 @@ def write_plots(result: "WalkResult", out: Path) -> list[Path]:
     fig.tight_layout()
     p = out / "mujoco_cop.svg"
     fig.savefig(p)
+    if png:
+        fig.savefig(p.with_suffix(".png"), dpi=100)
     plt.close(fig)
     written.append(p)
 
@@ -114,6 +121,8 @@ def write_plots(result: "WalkResult", out: Path) -> list[Path]:
     fig.tight_layout()
     p = out / "mujoco_top.svg"
     fig.savefig(p)
+    if png:
+        fig.savefig(p.with_suffix(".png"), dpi=100)
     plt.close(fig)
     written.append(p)
     return written

@@ -27,7 +27,13 @@ from .measure import (
     tilt_deg,
 )
 from .model import G1, SOLE_POINTS, TerrainBox, load_g1
-from .plan_source import REPO_ROOT, CliWalkPlanSource, PlanSource, resolve_scenario
+from .plan_source import (
+    REPO_ROOT,
+    BindingsPlanSource,
+    CliWalkPlanSource,
+    PlanSource,
+    resolve_scenario,
+)
 from .wbc import Gains, TaskTargets, Weights, WholeBodyController, com_command, solve_stance_ik
 
 # Robot-file foot patch (x_min, x_max, y_min, y_max), right foot, from robots/g1.toml.
@@ -39,8 +45,9 @@ PELVIS_MIN_HEIGHT_M = 0.45  # fall: pelvis this close to the highest foothold un
 TILT_MAX_DEG = 45.0  # fall: pelvis or torso tilted beyond this
 STOP_SPEED_MPS = 0.01  # stopped: CoM speed below this over the last STOP_WINDOW_S
 STOP_WINDOW_S = 0.2
-PUSH_DURATION_S = 0.01
-HOLD_MIN_FORCE_N = 20.0  # after the plan: each foot on the ground carries at least this  # a scenario impulse is applied as a uniform force field this long
+PUSH_DURATION_S = 0.01  # a scenario impulse is applied as a uniform force field this long
+HOLD_MIN_FORCE_N = 20.0  # after the plan: each foot on the ground carries at least this
+ACC_WINDOW_TICKS = 10  # measured CoM acceleration at a replan: mean over the last 10 ms
 
 TRAJECTORY_COLUMNS = (
     "t,cycle,phase,cx,cy,cz,dcx,dcy,dcz,ddcx,ddcy,ddcz,"
@@ -121,9 +128,46 @@ def terrain_max_between(boxes: list[TerrainBox]) -> Callable[[np.ndarray, np.nda
     return f
 
 
-def make_plan_source(scenario: Path, plan_dir: Path | None = None) -> PlanSource:
-    """The one line to change for another plan source (e.g. safegait's Python bindings)."""
-    return CliWalkPlanSource(scenario, out_dir=plan_dir, run=True)
+@dataclass
+class SourceConfig:
+    """Which plans the G1 walks.
+
+    `kind`: `bindings` (safegait's Python package, replanning from the measured state;
+    the default) or `cli` (the plans of `safegait walk` around its VHIP). `formulation`
+    replaces the scenario's; `generator` is `lc_kmp` or a baseline (`vanilla_lmpc`, ...);
+    `replan=False` (bindings only) plans each cycle from the previous plan's state at T.
+    """
+
+    kind: str = "bindings"
+    formulation: str | None = None
+    generator: str = "lc_kmp"
+    replan: bool = True
+    vhip: bool = False  # bindings: also walk the scenario in safegait's VHIP (sg.walk)
+    execute_unsafe: bool = False  # bindings: execute LC-KMP plans that fail the check
+
+
+def make_plan_source(
+    scenario: Path, plan_dir: Path | None = None, config: SourceConfig | None = None
+) -> PlanSource:
+    """The plan source of a walk."""
+    sc = config or SourceConfig()
+    if sc.kind == "cli":
+        extra: list[str] = []
+        if sc.formulation:
+            extra += ["--formulation", sc.formulation]
+        if sc.generator != "lc_kmp":
+            extra += ["--generator", sc.generator]
+        return CliWalkPlanSource(scenario, out_dir=plan_dir, run=True, extra=extra)
+    if sc.kind != "bindings":
+        raise ValueError(f"unknown plan source {sc.kind!r}: expected bindings or cli")
+    return BindingsPlanSource(
+        scenario,
+        formulation=sc.formulation,
+        generator=sc.generator,
+        replan_from_measured=sc.replan,
+        vhip=sc.vhip,
+        execute_unsafe=sc.execute_unsafe,
+    )
 
 
 @dataclass
@@ -211,6 +255,14 @@ def walk(
         t = (k - n_pre) * dt
         mujoco.mj_step1(m, d)
         c, dc = wbc.com_state(d)
+        # A cycle starts (mid double support): replan from the measured [c, dc, ddc], the
+        # acceleration as the mean over the last ACC_WINDOW_TICKS ticks.
+        while next_cycle < len(cycle_starts) and t >= cycle_starts[next_cycle] - 1e-9:
+            w = min(k, ACC_WINDOW_TICKS)
+            past = rows[k - w, cols["dcx"] : cols["dcx"] + 3] if w > 0 else dc
+            ddc_meas = (dc - past) / (max(w, 1) * dt)
+            source.replan(t, np.concatenate([c, dc, ddc_meas]))
+            next_cycle += 1
         if t >= 0.0:
             ref = source.reference(t)
         else:
@@ -223,10 +275,6 @@ def walk(
             n_before = len(sm.events)
             sm.update(t, cm.fz, sole)
             touchdowns += sum(1 for e in sm.events[n_before:] if e[2].startswith("touchdown"))
-        while next_cycle < len(cycle_starts) and t >= cycle_starts[next_cycle] - 1e-9:
-            ddc_meas = (dc - prev_dc) / dt
-            source.replan(t, np.concatenate([c, dc, ddc_meas]))
-            next_cycle += 1
         omega = sup.omega if sup.omega > 0 else math.sqrt(9.81 / max(c[2] - sup.support_z, 0.3))
         a_com = com_command(cfg.gains, c, dc, ref.com, ref.com_vel, ref.com_acc, ref.dcm, omega)
         stance = sm.stance_sides()
@@ -413,12 +461,21 @@ def summarize(
         "stop_time_s",
     )
     ok_status = sum(1 for s in statuses if s == "ok")
+    replanning = source.summary() if isinstance(source, BindingsPlanSource) else None
+    if isinstance(walk_json.get("vhip"), dict):
+        vhip = dict(walk_json["vhip"])  # the bindings source's own sg.walk
+    elif isinstance(source, CliWalkPlanSource):
+        vhip = {k: walk_json.get(k) for k in vhip_keys}  # the CLI walk the plans came from
+    else:
+        vhip = None
     return {
         "scenario": scenario_name or walk_json.get("scenario", ""),
         "robot": "g1",
         "simulator": f"mujoco {mujoco.__version__}",
         "plan_source": type(source).__name__,
         "formulation": walk_json.get("formulation"),
+        "generator": walk_json.get("generator", "lc_kmp"),
+        "replanning": replanning,
         "fell": fell,
         "fall_reason": fall_reason,
         "fall_time_s": fall_time,
@@ -437,6 +494,9 @@ def summarize(
         "hold_s": cfg.hold_s,
         "steps": touchdowns,
         "plans": walk_json.get("plans"),
+        "not_capturable": (
+            replanning["not_capturable"] if replanning else walk_json.get("not_capturable")
+        ),
         "pushes": walk_json.get("pushes", []) if cfg.push_override is None else cfg.push_override,
         "mass_kg": g1.mass,
         "com_tracking_error_m": {
@@ -459,7 +519,7 @@ def summarize(
         "foot_patch_m": dict(zip(("x_min", "x_max", "y_min", "y_max"), cfg.patch)),
         "gains": asdict(cfg.gains),
         "weights": asdict(cfg.weights),
-        "vhip": {k: walk_json.get(k) for k in vhip_keys},
+        "vhip": vhip,
     }
 
 
@@ -509,9 +569,11 @@ def run_scenario(
     frames: bool = True,
     progress: bool = False,
     plan_dir: Path | None = None,
+    source_config: SourceConfig | None = None,
+    png: bool = False,
 ) -> WalkResult:
     path = resolve_scenario(scenario)
-    source = make_plan_source(path, plan_dir)
+    source = make_plan_source(path, plan_dir, source_config)
     cfg = config or WalkConfig()
     if not frames:
         cfg.record_frames = 0
@@ -521,7 +583,7 @@ def run_scenario(
         if plots:
             from .plots import write_plots
 
-            write_plots(result, out)
+            write_plots(result, out, png=png)
         if frames and result.frames_qpos:
             from .render import render_strip
 
@@ -532,7 +594,9 @@ def run_scenario(
 
 
 __all__ = [
+    "SourceConfig",
     "WalkConfig",
+    "push_sweep",
     "WalkResult",
     "walk",
     "run_scenario",
@@ -567,54 +631,77 @@ def scenario_with_push(path: Path, impulse_ns: float, dest: Path) -> Path:
     return dest
 
 
+PUSH_MODES = ("replan", "open_loop", "cli_closed_loop")
+
+
 def push_sweep(
     scenario: str,
     upper_ns: float,
     tolerance_ns: float = 0.25,
     config: WalkConfig | None = None,
     progress: bool = False,
-    mode: str = "closed_loop",
+    mode: str = "replan",
+    source: SourceConfig | None = None,
+    time_s: float | None = None,
 ) -> dict:
-    """Largest impulse of the scenario's push (its time and direction) that the G1 survives,
-    by bisection on [0, upper_ns] as `safegait push-sweep` does for the VHIP.
+    """Largest forward impulse at the sweep's push time that the G1 survives (does not fall
+    and stops), by bisection on [0, upper_ns] as `safegait push-sweep` does for the VHIP.
+    The scenario's own pushes are replaced by the trial push; its brake stays.
 
-    `closed_loop`: each trial re-plans with safegait (the CLI walk with that push, whose
-    plans react to the push through safegait's VHIP) and pushes the G1 identically; a trial
-    survives when the plan itself stops (the VHIP neither fell nor failed to stop) and the
-    G1 did not fall and stopped. `open_loop`: the G1 is pushed but walks the plans of the
-    unpushed scenario (only its DCM feedback reacts)."""
+    Modes:
+
+    - `replan`: the bindings plan source, replanning every cycle from the G1's measured
+      state (the push reaches the plans through the measurement only);
+    - `open_loop`: the bindings plan source without replanning (each cycle from the
+      previous plan's state at T): only the controller's DCM feedback reacts;
+    - `cli_closed_loop`: every trial re-plans with the CLI (`safegait walk` of the
+      scenario with that push, plans around safegait's VHIP pushed alike); a trial also
+      needs the VHIP to stop (the scenario must have a `[[push]]` to vary).
+
+    `time_s`: the push time; default the scenario's first push, else mid single support of
+    its middle cycle (`sg.Scenario.push_sweep_time_s`, as `safegait push-sweep`)."""
     import tempfile
 
+    if mode not in PUSH_MODES:
+        raise ValueError(f"unknown push-sweep mode {mode!r}: expected one of {PUSH_MODES}")
     path = resolve_scenario(scenario)
+    src_cfg = source or SourceConfig()
     trials: list[dict] = []
-    nominal: list = []
+    info = _sweep_push_info(path, time_s)
 
     def trial(j: float) -> bool:
         with tempfile.TemporaryDirectory(prefix="g1-push-") as tmp:
             cfg = config or WalkConfig()
             cfg.record_frames = 0
-            if mode == "closed_loop":
+            push = {
+                "time_s": info["time_s"],
+                "impulse_Ns": j,
+                "direction": "forward",
+                "delta_v_mps": [j / info["mass_kg"], 0.0],
+            }
+            if mode == "cli_closed_loop":
                 sc = scenario_with_push(path, j, Path(tmp) / path.name)
-                source = make_plan_source(sc)
+                plan_src = make_plan_source(sc, config=SourceConfig("cli", src_cfg.formulation))
                 cfg.push_override = None
             else:
-                if not nominal:
-                    sc = scenario_with_push(path, 0.0, Path(tmp) / path.name)
-                    nominal.append(make_plan_source(sc))
-                source = nominal[0]
-                base = getattr(source, "walk", {})
-                cfg.push_override = [
-                    {
-                        **p,
-                        "impulse_Ns": j,
-                        "delta_v_mps": list(_push_dv(p, j, base.get("mass_kg", 1.0))),
-                    }
-                    for p in _scenario_pushes(path)
-                ]
-            r = walk(source, cfg, scenario_name=path.stem)
+                cfg.push_override = [push]
+                plan_src = make_plan_source(
+                    path,
+                    config=SourceConfig(
+                        "bindings",
+                        src_cfg.formulation,
+                        src_cfg.generator,
+                        replan=mode == "replan",
+                        execute_unsafe=src_cfg.execute_unsafe,
+                    ),
+                )
+            r = walk(plan_src, cfg, scenario_name=path.stem)
             s = r.summary
-            plan_ok = bool(not s["vhip"]["fell"] and s["vhip"]["stopped"])
+            plan_ok = True
+            if mode == "cli_closed_loop":
+                plan_ok = bool(not s["vhip"]["fell"] and s["vhip"]["stopped"])
             ok = bool(not s["fell"] and s["stopped"] and plan_ok)
+            rp = s.get("replanning") or {}
             trials.append(
                 {
                     "impulse_Ns": j,
@@ -623,6 +710,8 @@ def push_sweep(
                     "fall_reason": s["fall_reason"],
                     "stopped": s["stopped"],
                     "plan_stopped": plan_ok,
+                    "not_capturable": rp.get("not_capturable"),
+                    "failed_replans": rp.get("failed_replans"),
                     "com_tracking_error_max_m": s["com_tracking_error_m"]["max"],
                 }
             )
@@ -630,20 +719,30 @@ def push_sweep(
                 why = s["fall_reason"] or (
                     "" if plan_ok else "the plan (VHIP) fell or did not stop"
                 )
+                if not ok and not why:
+                    why = "did not stop"
                 print(
                     f"  {mode} push {j:.3f} N s: {'survived' if ok else 'failed'} {why}", flush=True
                 )
             return ok
 
+    head = {
+        "scenario": path.stem,
+        "mode": mode,
+        "generator": src_cfg.generator,
+        "formulation": src_cfg.formulation,
+        "time_s": info["time_s"],
+        "direction": "forward",
+    }
     lo, hi = 0.0, upper_ns
     if not trial(lo):
-        return {"scenario": path.stem, "mode": mode, "fails_without_push": True, "trials": trials}
+        return {**head, "fails_without_push": True, "trials": trials}
     while trial(hi):
         lo, hi = hi, 2.0 * hi
         if hi > 200.0:
             return {
-                "scenario": path.stem,
-                "mode": mode,
+                **head,
+                "fails_without_push": False,
                 "largest_survived_Ns": lo,
                 "smallest_failed_Ns": None,
                 "trials": trials,
@@ -655,8 +754,7 @@ def push_sweep(
         else:
             hi = mid
     return {
-        "scenario": path.stem,
-        "mode": mode,
+        **head,
         "fails_without_push": False,
         "largest_survived_Ns": lo,
         "smallest_failed_Ns": hi,
@@ -665,15 +763,14 @@ def push_sweep(
     }
 
 
-def _scenario_pushes(path: Path) -> list[dict]:
-    import tomllib
+def _sweep_push_info(path: Path, time_s: float | None) -> dict:
+    """The sweep's push time and the scenario's mass (from the scenario, via the package)."""
+    from .plan_source import _import_safegait
 
-    data = tomllib.loads(path.read_text())
-    return [dict(p) for p in data.get("push", [])]
-
-
-def _push_dv(p: dict, impulse: float, mass: float) -> np.ndarray:
-    names = {"forward": 0.0, "left": 90.0, "backward": 180.0, "right": 270.0}
-    deg = float(p.get("direction_deg", names.get(str(p.get("direction", "forward")), 0.0)))
-    v = impulse / mass
-    return np.array([v * math.cos(math.radians(deg)), v * math.sin(math.radians(deg))])
+    sc = _import_safegait().Scenario.load(str(path))
+    if sc.mass_kg is None:
+        raise ValueError(f"{path}: a push sweep needs mass_kg (impulses in N s)")
+    return {
+        "time_s": float(sc.push_sweep_time_s if time_s is None else time_s),
+        "mass_kg": float(sc.mass_kg),
+    }

@@ -19,6 +19,7 @@ use crate::demos::DemoSet;
 use crate::learn::skill::{Formulation, LearnConfig};
 use crate::model::InputError;
 use crate::model::robot::Robot;
+use crate::model::state::Eta;
 use crate::model::toml_util::{parse_toml, read_text};
 use crate::sim::controller::Gains;
 use crate::sim::push::Push;
@@ -219,6 +220,28 @@ impl Scenario {
             t += self.footholds[k + 2].timing.step_time_s;
         }
         out
+    }
+
+    /// The state the first plan starts from: `None` for [`StartState::Walking`] (the first
+    /// plan's desired state at t = 0); at rest, the CoM `z_c` above the first foothold,
+    /// `weight_shift_m` from the midpoint of the first two footholds toward the second (the
+    /// first support foot), with zero velocity and acceleration.
+    pub fn initial_state(&self) -> Option<Eta> {
+        match self.start {
+            StartState::Walking => None,
+            StartState::Rest { weight_shift_m } => {
+                let (f0, f1) = (&self.footholds[0], &self.footholds[1]);
+                let (a, b) = (f0.pos(), f1.pos());
+                let mid = (a + b) / 2.0;
+                let d = nalgebra::Vector2::new(b.x - mid.x, b.y - mid.y);
+                let u = if d.norm() > 0.0 { d / d.norm() } else { d };
+                let mut e = Eta::zeros();
+                e[0] = mid.x + u.x * weight_shift_m;
+                e[1] = mid.y + u.y * weight_shift_m;
+                e[2] = a.z + f0.com_height_m;
+                Some(e)
+            }
+        }
     }
 
     /// The distinct step timings of the walk, in order of first use by a plan.
