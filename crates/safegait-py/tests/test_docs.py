@@ -22,7 +22,7 @@ def test_package_docstring_example() -> None:
 
 def test_readme_code_runs() -> None:
     blocks = python_blocks(README.read_text())
-    assert len(blocks) >= 3
+    assert len(blocks) >= 4
     scope: dict = {}
     exec(blocks[0], scope)  # the "Use" section, as written
     assert scope["plan"].verified and scope["plan"].footholds.support == "left"
@@ -33,3 +33,5 @@ def test_readme_code_runs() -> None:
     assert scope["skill"].robot.name == "coman"
     exec(blocks[2], scope)
     assert scope["result"].summary["stopped"] is True
+    exec(blocks[3], scope)  # a scenario walked with your own simulator: one replan
+    assert scope["plan"].duration == 2 * scope["sc"].robot.step_time_s

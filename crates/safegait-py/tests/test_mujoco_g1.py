@@ -288,7 +288,7 @@ def test_walk_g1_flat_replanning_from_the_measured_state() -> None:
 
     # every cycle was replanned from the measured state, which the new plan starts at
     starts = source.cycle_starts
-    assert len(source.replans) == len(starts) == 11
+    assert len(source.replans) == len(starts) == 10  # ten steps: footholds 2..11
     c_meas = rows[:, col["cx"] : col["cx"] + 3]
     for r, t0 in zip(source.replans, starts):
         k = int(np.flatnonzero(np.isclose(t, t0, atol=1e-6))[0])
@@ -330,7 +330,7 @@ def test_walk_g1_flat_replanning_from_the_measured_state() -> None:
     # DCM at the stop close to where the last plan ends (at rest: its CoM)
     xi_plan = source.plans[-1].samples["com"][-1, :2]
     assert np.linalg.norm(xi - xi_plan) < 0.01
-    assert s["stopped"] and s["replanning"]["replans"] == 11
+    assert s["stopped"] and s["replanning"]["replans"] == 10
 
     # the controller's time per 1 kHz tick (reported, loosely bounded: a shared machine)
     ms = rows[:, col["controller_ms"]]

@@ -117,16 +117,15 @@ def main(argv: list[str] | None = None) -> int:
     cmd = [str(safegait_binary()), "push-sweep", str(path), "--json", "--directions", "forward"]
     if args.formulation:
         cmd += ["--formulation", args.formulation]
-    if args.generator == "lc_kmp":
-        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-        if proc.returncode == 0:
-            vhip = json.loads(proc.stdout)
-            fwd = vhip["directions"]["forward"]["closed_loop"]
-            if upper is None:
-                upper = float(fwd["smallest_failed_Ns"] or fwd["largest_survived_Ns"])
-        elif upper is None:
-            print(f"safegait push-sweep failed: {proc.stderr.strip()}", file=sys.stderr)
-            return 2
+    cmd += ["--generator", args.generator]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode == 0:
+        vhip = json.loads(proc.stdout)
+        fwd = vhip["directions"]["forward"]["closed_loop"]
+        if upper is None:
+            upper = float(fwd["smallest_failed_Ns"] or fwd["largest_survived_Ns"])
+    else:
+        print(f"safegait push-sweep (the VHIP) failed: {proc.stderr.strip()}", file=sys.stderr)
     if upper is None or upper <= 0.0:
         upper = 4.0
     modes = [m.strip() for m in args.modes.split(",") if m.strip()]
@@ -138,7 +137,9 @@ def main(argv: list[str] | None = None) -> int:
         res[mode] = push_sweep(
             args.scenario, upper, args.tolerance, progress=True, mode=mode, source=src
         )
-    if vhip is not None:
+    if vhip is None:
+        res["vhip"] = {"error": proc.stderr.strip()}
+    else:
         res["vhip"] = {
             "time_s": vhip.get("time_s"),
             "closed_loop_largest_survived_Ns": vhip["directions"]["forward"]["closed_loop"][
