@@ -94,3 +94,18 @@ def assert_same(a: Any, b: Any, tol: float = 1e-12, path: str = "", skip=TIMING_
         assert abs(a - b) <= tol, f"{path}: {a!r} vs {b!r}"
     else:
         raise AssertionError(f"{path}: unexpected type {type(a).__name__}")
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    """Measurements tests report with `record_property("measured", text)` (e.g. the G1
+    controller's time per 1 kHz tick), printed after the run, also without `-s`."""
+    lines = []
+    for reports in terminalreporter.stats.values():
+        for r in reports:
+            for key, value in getattr(r, "user_properties", []):
+                if key == "measured" and getattr(r, "when", "") == "call":
+                    lines.append(f"{r.nodeid.split('::')[-1]}: {value}")
+    if lines:
+        terminalreporter.write_sep("-", "measured")
+        for line in lines:
+            terminalreporter.write_line(line)

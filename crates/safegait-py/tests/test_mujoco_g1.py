@@ -264,7 +264,7 @@ def _cop_outside(rows: np.ndarray, col: dict[str, int], walking: np.ndarray) -> 
     return np.array(outside)
 
 
-def test_walk_g1_flat_replanning_from_the_measured_state() -> None:
+def test_walk_g1_flat_replanning_from_the_measured_state(record_property) -> None:
     """g1-flat (10 steps) with the bindings plan source: safegait's Python package plans
     every cycle from the G1's measured CoM state. No fall, at least 6 steps, the CoM on the
     plans, the CoP in the feet, stopped with the DCM where the plan ends."""
@@ -334,8 +334,17 @@ def test_walk_g1_flat_replanning_from_the_measured_state() -> None:
 
     # the controller's time per 1 kHz tick (reported, loosely bounded: a shared machine)
     ms = rows[:, col["controller_ms"]]
+    cpu = rows[:, col["controller_cpu_ms"]]
     median, p99 = float(np.median(ms)), float(np.percentile(ms, 99))
-    print(f"\ncontroller per 1 kHz tick: median {median:.2f} ms, p99 {p99:.2f} ms")
+    record_property(
+        "measured",
+        f"G1 controller per 1 kHz tick: median {median:.2f} ms, p99 {p99:.2f} ms "
+        f"(CPU time {np.median(cpu):.2f} / {np.percentile(cpu, 99):.2f} ms); "
+        f"CoM error max {err.max() * 1e3:.1f} mm, RMS {np.sqrt(np.mean(err**2)) * 1e3:.1f} mm; "
+        f"CoP outside the patch max {outside.max() * 1e3:.1f} mm; "
+        f"DCM error at the stop {np.linalg.norm(xi - xi_plan) * 1e3:.1f} mm; "
+        f"plan {s['replanning']['plan_ms']['median']:.2f} ms median",
+    )
     assert median < 20.0
 
 

@@ -99,7 +99,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"steps {s['steps']}, CoM error max {e['max']:.4f} m rms {e['rms']:.4f} m, "
                 f"CoP outside foot max {s['cop_outside_foot_max_m']:.4f} m, DCM error at stop "
                 f"{s['dcm_error_at_stop_m']:.4f} m, controller {s['controller_ms']['median']:.2f} ms median "
-                f"{s['controller_ms']['p99']:.2f} ms p99 -> {args.out}"
+                f"{s['controller_ms']['p99']:.2f} ms p99 (CPU time "
+                f"{s['controller_cpu_ms']['median']:.2f} / {s['controller_cpu_ms']['p99']:.2f} ms) "
+                f"-> {args.out}"
             )
             rp = s.get("replanning")
             if rp:

@@ -56,7 +56,7 @@ TRAJECTORY_COLUMNS = (
     "left_x,left_y,left_z,left_contact,right_x,right_y,right_z,right_contact,"
     "ref_dcx,ref_dcy,ref_dcz,ref_ddcx,ref_ddcy,ref_ddcz,"
     "plan_left_contact,plan_right_contact,left_stance,right_stance,left_fz,right_fz,"
-    "cop_outside_m,pelvis_z,torso_tilt_deg,controller_ms,qp_status"
+    "cop_outside_m,pelvis_z,torso_tilt_deg,controller_ms,qp_status,controller_cpu_ms"
 ).split(",")
 
 
@@ -344,6 +344,7 @@ def walk(
         tilt = max(tilt_deg(d, g1.torso_body), tilt_deg(d, g1.pelvis_body))
         row[cols["torso_tilt_deg"]] = tilt
         row[cols["controller_ms"]] = info.ms
+        row[cols["controller_cpu_ms"]] = info.cpu_ms
         statuses.append(info.status)
         n_done = k + 1
         while frame_times and t >= frame_times[0] - 1e-9:
@@ -370,6 +371,8 @@ def walk(
         if fall_reason is not None:
             fell = True
             fall_time = t
+            if cfg.record_frames:
+                frames.append((t, d.qpos.copy()))  # the strip ends with the fall
             break
         if progress and k % 1000 == 0:
             print(
@@ -448,6 +451,7 @@ def summarize(
     )
     walk_json = dict(getattr(source, "walk", {}))
     ms = np.array(ctrl_ms)
+    cpu = rows[:, cols["controller_cpu_ms"]]
     vhip_keys = (
         "fell",
         "stopped",
@@ -511,6 +515,11 @@ def summarize(
             "median": float(np.median(ms)),
             "p99": float(np.percentile(ms, 99)),
             "max": float(ms.max()),
+        },
+        "controller_cpu_ms": {
+            "median": float(np.median(cpu)),
+            "p99": float(np.percentile(cpu, 99)),
+            "max": float(cpu.max()),
         },
         "qp_solver": cfg.solver,
         "qp_fallbacks": len(statuses) - ok_status,

@@ -106,9 +106,10 @@ class SolveInfo:
     qdd: np.ndarray
     forces: dict[str, np.ndarray]  # per stance foot, 4 x 3
     tau: np.ndarray
-    ms: float
+    ms: float  # wall time of the tick's QP build and solve
     status: str
     dyn_residual: float
+    cpu_ms: float = 0.0  # CPU time of this thread for the same (no time preempted)
 
 
 def skew(r: np.ndarray) -> np.ndarray:
@@ -223,6 +224,7 @@ class WholeBodyController:
     # ---------------------------------------------------------------- QP
     def solve(self, d: mujoco.MjData, tg: TaskTargets) -> SolveInfo:
         t_start = time.perf_counter()
+        cpu_start = time.thread_time()
         m, g1, nv, gn, w = self.m, self.g1, self.nv, self.gains, self.weights
         v = d.qvel
         mujoco.mj_fullM(m, d, self._M)
@@ -349,7 +351,8 @@ class WholeBodyController:
         resid = float(np.linalg.norm(M[:6] @ qdd + h[:6] - jc[:, :6].T @ f))
         forces = {s: f[12 * i : 12 * i + 12].reshape(4, 3) for i, s in enumerate(sides_in)}
         ms = (time.perf_counter() - t_start) * 1e3
-        return SolveInfo(qdd, forces, tau, ms, status, resid)
+        cpu_ms = (time.thread_time() - cpu_start) * 1e3
+        return SolveInfo(qdd, forces, tau, ms, status, resid, cpu_ms)
 
     def _contact_rows(self, nc: int) -> tuple[np.ndarray, np.ndarray]:
         """Friction-pyramid rows (5 per point) and foot-load rows (1 per foot), cached."""
