@@ -568,15 +568,19 @@ class BindingsPlanSource:
     def _record_join(self, cp: CyclePlan, state: np.ndarray, t: float) -> None:
         """Cycle cp.cycle starts executing at t with the robot at `state`."""
         if not cp.verified:
+            report = cp.plan.report
+            worst = report.get("violation_worst")
             self.events.append(
                 {
                     "cycle": cp.cycle,
                     "time_s": t,
                     "kind": "unverified",
+                    "violation_max_dense": report.get("violation_max_dense"),
+                    "cop_outside_support_max_m": report.get("cop_outside_support_max_m"),
                     "message": f"the executed plan ({self.generator}, {self.formulation}) "
-                    "violates a row on the 1 ms grid: "
-                    + str(cp.plan.report.get("violation_worst") or "")
-                    + f" by {cp.plan.report.get('violation_max_dense', float('nan')):.3e}",
+                    "violates "
+                    + (f"{worst}" if worst else "a row")
+                    + f" on the 1 ms grid by {report.get('violation_max_dense', float('nan')):.3e}",
                 }
             )
         if cp.outcome == "not_capturable":
