@@ -118,6 +118,8 @@ impl Template {
 pub struct CompiledRows<'c> {
     cons: &'c Constraints,
     phases: [Vec<Template>; 4],
+    /// The rows of one phase while compiling (kept as a buffer).
+    rows: Vec<Row>,
     /// Per phase, whether some row has a DCM bound.
     dcm: [bool; 4],
     /// Per phase, the DCM bounds in closed form (see [`CompiledRows::dcm_bounds_at`]).
@@ -174,62 +176,88 @@ impl DcmBounds {
     }
 }
 
+/// The buffers of a [`CompiledRows`], kept between plans so that compiling the rows of the
+/// next plan allocates nothing ([`CompiledRows::new_in`], [`CompiledRows::into_buffers`]).
+#[derive(Debug, Clone, Default)]
+pub struct CompiledBuffers {
+    phases: [Vec<Template>; 4],
+    rows: Vec<Row>,
+}
+
 impl<'c> CompiledRows<'c> {
     /// Compile the rows of `cons`.
     pub fn new(cons: &'c Constraints) -> Self {
-        let phases = Phase::ALL.map(|phase| {
+        Self::new_in(cons, CompiledBuffers::default())
+    }
+
+    /// Compile the rows of `cons` into the buffers of an earlier compilation.
+    pub fn new_in(cons: &'c Constraints, buffers: CompiledBuffers) -> Self {
+        let CompiledBuffers {
+            mut phases,
+            mut rows,
+        } = buffers;
+        for (phase, templates) in Phase::ALL.into_iter().zip(&mut phases) {
             let span = cons.phases.span(phase);
             let t_rep = 0.5 * (span.min + span.max);
-            cons.rows(t_rep)
-                .into_iter()
-                .map(|row| {
-                    let mut idx = [0u8; 4];
-                    let mut coef = [0.0; 4];
-                    let mut nnz = 0usize;
-                    for (k, &g) in row.g.iter().enumerate() {
-                        if g != 0.0 && nnz < 4 {
-                            idx[nnz] = k as u8;
-                            coef[nnz] = g;
-                            nnz += 1;
-                        }
+            rows.clear();
+            cons.rows_at(t_rep, &mut rows);
+            templates.clear();
+            templates.extend(rows.iter().map(|&row| {
+                let mut idx = [0u8; 4];
+                let mut coef = [0.0; 4];
+                let mut nnz = 0usize;
+                for (k, &g) in row.g.iter().enumerate() {
+                    if g != 0.0 && nnz < 4 {
+                        idx[nnz] = k as u8;
+                        coef[nnz] = g;
+                        nnz += 1;
                     }
-                    debug_assert_eq!(
-                        row.g.iter().filter(|g| **g != 0.0).count(),
-                        nnz,
-                        "a row with more than 4 terms"
-                    );
-                    let rhs = match (row.label.family, row.label.axis, row.label.bound) {
-                        (Family::Dcm, super::Axis::X, Bound::Lower) => Rhs::DcmLower(0),
-                        (Family::Dcm, super::Axis::Y, Bound::Lower) => Rhs::DcmLower(1),
-                        (Family::Dcm, super::Axis::X, Bound::Upper) => Rhs::DcmUpper(0),
-                        (Family::Dcm, super::Axis::Y, Bound::Upper) => Rhs::DcmUpper(1),
-                        _ => Rhs::Const,
-                    };
-                    let family = match row.label.family {
-                        Family::Dcm => 0,
-                        Family::Cop => 1,
-                        Family::Vertical => 2,
-                        Family::Omega => 3,
-                        Family::Friction => 4,
-                    };
-                    Template {
-                        row,
-                        idx,
-                        coef,
-                        nnz: nnz as u8,
-                        rhs,
-                        family,
-                    }
-                })
-                .collect::<Vec<Template>>()
-        });
+                }
+                debug_assert_eq!(
+                    row.g.iter().filter(|g| **g != 0.0).count(),
+                    nnz,
+                    "a row with more than 4 terms"
+                );
+                let rhs = match (row.label.family, row.label.axis, row.label.bound) {
+                    (Family::Dcm, super::Axis::X, Bound::Lower) => Rhs::DcmLower(0),
+                    (Family::Dcm, super::Axis::Y, Bound::Lower) => Rhs::DcmLower(1),
+                    (Family::Dcm, super::Axis::X, Bound::Upper) => Rhs::DcmUpper(0),
+                    (Family::Dcm, super::Axis::Y, Bound::Upper) => Rhs::DcmUpper(1),
+                    _ => Rhs::Const,
+                };
+                let family = match row.label.family {
+                    Family::Dcm => 0,
+                    Family::Cop => 1,
+                    Family::Vertical => 2,
+                    Family::Omega => 3,
+                    Family::Friction => 4,
+                };
+                Template {
+                    row,
+                    idx,
+                    coef,
+                    nnz: nnz as u8,
+                    rhs,
+                    family,
+                }
+            }));
+        }
         let dcm = std::array::from_fn(|p| phases[p].iter().any(|t| t.rhs != Rhs::Const));
         let bounds = Phase::ALL.map(|phase| DcmBounds::of(cons, phase));
         CompiledRows {
             cons,
             phases,
+            rows,
             dcm,
             bounds,
+        }
+    }
+
+    /// The buffers, for the next [`CompiledRows::new_in`].
+    pub fn into_buffers(self) -> CompiledBuffers {
+        CompiledBuffers {
+            phases: self.phases,
+            rows: self.rows,
         }
     }
 

@@ -176,10 +176,12 @@ pub fn from_reach(robot: &Robot, e: ReachError) -> Box<Infeasibility> {
 /// The rows a current state must already hold at `t = 0`: DCM and height. Rows that involve
 /// the acceleration (CoP, omega, friction) are the plan's to meet.
 fn phase_one_rows(cons: &Constraints) -> Vec<crate::constraints::Row> {
-    cons.rows(0.0)
-        .into_iter()
-        .filter(|r| matches!(r.label.family, Family::Dcm | Family::Vertical))
-        .collect()
+    cons.rows(0.0).into_iter().filter(is_phase_one).collect()
+}
+
+/// Whether a row at `t = 0` is one of [`phase_one_rows`].
+fn is_phase_one(row: &crate::constraints::Row) -> bool {
+    matches!(row.label.family, Family::Dcm | Family::Vertical)
 }
 
 /// The capturable state nearest to `state` by a change of CoM velocity only, for a state
@@ -238,7 +240,11 @@ pub fn nearest_capturable_state(
 /// to choose.
 pub fn check_state(cons: &Constraints, state: &Eta) -> Result<(), Box<Infeasibility>> {
     let mut worst: Option<(f64, Label)> = None;
-    for row in phase_one_rows(cons) {
+    // The rows of `phase_one_rows`, without collecting them (a replan checks its state).
+    cons.for_each_row(0.0, |row| {
+        if !is_phase_one(&row) {
+            return;
+        }
         // `violation` is `max(0, -slack)`, which hides a NaN slack: test the slack itself.
         let slack = row.slack(state);
         let v = if slack.is_nan() {
@@ -249,7 +255,7 @@ pub fn check_state(cons: &Constraints, state: &Eta) -> Result<(), Box<Infeasibil
         if v > STATE_TOL && worst.is_none_or(|(w, _)| v > w) {
             worst = Some((v, row.label));
         }
-    }
+    });
     match worst {
         None => Ok(()),
         Some((v, label)) => {

@@ -45,7 +45,7 @@ impl Foot {
 }
 
 /// A convex polygon as half-planes `n_k . p <= h_k` (unit outward normals) and its vertices.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Polygon {
     /// Vertices, counter-clockwise.
     pub vertices: Vec<Vector2<f64>>,
@@ -59,12 +59,33 @@ impl Polygon {
     /// Convex hull of points (Andrew's monotone chain), collinear points removed.
     pub fn hull(points: &[Vector2<f64>]) -> Polygon {
         let mut pts: Vec<Vector2<f64>> = points.to_vec();
-        pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-        pts.dedup_by(|a, b| (*a - *b).norm() < 1e-12);
+        let mut p = Polygon::default();
+        p.set_hull(&mut pts);
+        p
+    }
+
+    /// The convex hull of `pts` (reordered in place) into this polygon, reusing its buffers:
+    /// no allocation once they hold as many vertices (the planner rebuilds the support
+    /// polygons of every plan in place).
+    pub fn set_hull(&mut self, pts: &mut [Vector2<f64>]) {
+        // Unstable sort: elements that compare equal are bit-for-bit equal, so the order is
+        // that of a stable sort, and the sort needs no buffer.
+        pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        // Drop points within 1e-12 of the last one kept (`Vec::dedup_by`).
+        let mut m = 0;
+        for i in 0..pts.len() {
+            if m == 0 || (pts[i] - pts[m - 1]).norm() >= 1e-12 {
+                pts[m] = pts[i];
+                m += 1;
+            }
+        }
+        let pts = &pts[..m];
         let cross = |o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>| {
             (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
         };
-        let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(2 * pts.len());
+        let hull = &mut self.vertices;
+        hull.clear();
+        hull.reserve(2 * pts.len());
         for p in pts.iter() {
             while hull.len() >= 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 1e-14
             {
@@ -82,25 +103,43 @@ impl Polygon {
             hull.push(*p);
         }
         hull.pop();
-        Self::from_ccw_vertices(hull)
+        self.set_edges();
     }
 
     /// The sole rectangle of one foot.
     pub fn of_foot(foot: &Foot) -> Polygon {
-        Self::from_ccw_vertices(foot.corners().to_vec())
+        let mut p = Polygon::default();
+        p.set_foot(foot);
+        p
+    }
+
+    /// [`Polygon::of_foot`] into this polygon, reusing its buffers.
+    pub fn set_foot(&mut self, foot: &Foot) {
+        self.vertices.clear();
+        self.vertices.extend_from_slice(&foot.corners());
+        self.set_edges();
     }
 
     /// Convex hull of two soles (the double-support region).
     pub fn of_feet(a: &Foot, b: &Foot) -> Polygon {
-        let mut pts = a.corners().to_vec();
-        pts.extend_from_slice(&b.corners());
-        Self::hull(&pts)
+        let mut p = Polygon::default();
+        p.set_feet(a, b);
+        p
     }
 
-    fn from_ccw_vertices(vertices: Vec<Vector2<f64>>) -> Polygon {
+    /// [`Polygon::of_feet`] into this polygon, reusing its buffers.
+    pub fn set_feet(&mut self, a: &Foot, b: &Foot) {
+        let (ca, cb) = (a.corners(), b.corners());
+        let mut pts = [ca[0], ca[1], ca[2], ca[3], cb[0], cb[1], cb[2], cb[3]];
+        self.set_hull(&mut pts);
+    }
+
+    /// Normals and offsets of the edges of the counter-clockwise `vertices`.
+    fn set_edges(&mut self) {
+        let vertices = &self.vertices;
         let n = vertices.len();
-        let mut normals = Vec::with_capacity(n);
-        let mut offsets = Vec::with_capacity(n);
+        self.normals.clear();
+        self.offsets.clear();
         for k in 0..n {
             let a = vertices[k];
             let b = vertices[(k + 1) % n];
@@ -108,13 +147,8 @@ impl Polygon {
             let nrm = Vector2::new(d.y, -d.x);
             let len = nrm.norm();
             let nrm = if len > 0.0 { nrm / len } else { nrm };
-            normals.push(nrm);
-            offsets.push(nrm.dot(&a));
-        }
-        Polygon {
-            vertices,
-            normals,
-            offsets,
+            self.normals.push(nrm);
+            self.offsets.push(nrm.dot(&a));
         }
     }
 

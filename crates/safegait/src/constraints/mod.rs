@@ -455,21 +455,7 @@ pub struct Constraints {
 impl Constraints {
     /// Rows for a plan on `footholds` (any frame) for `robot`.
     pub fn new(robot: &Robot, footholds: &Footholds, spec: ConstraintSpec) -> Self {
-        let foot = |center, side: Side| Foot {
-            center,
-            rect_x: robot.foot_x_m,
-            rect_y: robot.foot_y(side),
-        };
-        let support = footholds.support;
-        let previous = foot(footholds.previous, support.other());
-        let current = foot(footholds.current, support);
-        let next = foot(footholds.next, support.other());
-        let polygons = [
-            Polygon::of_feet(&previous, &current),
-            Polygon::of_foot(&current),
-            Polygon::of_feet(&current, &next),
-            Polygon::of_foot(&next),
-        ];
+        let [previous, current, next] = feet(robot, footholds);
         let mut c = Constraints {
             spec,
             phases: PhaseTimes::of(robot),
@@ -477,29 +463,59 @@ impl Constraints {
             current,
             next,
             step_x: robot.step_length_m,
-            step_y: robot.step_width(support),
+            step_y: robot.step_width(footholds.support),
             omega: robot.omega_per_s,
             height: robot.height_m,
             gravity: robot.gravity_mps2,
             friction: robot.friction_coefficient,
-            polygons,
+            polygons: Default::default(),
             ds2_offsets: [Interval::new(0.0, 0.0); 2],
         };
-        c.ds2_offsets = dcm::second_ds_offsets(&c);
+        c.place(robot, footholds);
         c
     }
 
-    /// The feet in contact during a phase.
-    pub fn feet_in_contact(&self, phase: Phase) -> Vec<(FootId, &Foot)> {
-        match phase {
-            Phase::Ds1 => vec![
+    /// [`Constraints::new`] in place: the same rows, with the support polygons rebuilt in
+    /// their buffers (the planner's hot path allocates nothing here once they have grown).
+    pub fn rebuild(&mut self, robot: &Robot, footholds: &Footholds, spec: &ConstraintSpec) {
+        self.spec.clone_from(spec);
+        self.place(robot, footholds);
+    }
+
+    /// Everything but the options, for `robot` on `footholds`.
+    fn place(&mut self, robot: &Robot, footholds: &Footholds) {
+        [self.previous, self.current, self.next] = feet(robot, footholds);
+        let [p0, p1, p2, p3] = &mut self.polygons;
+        p0.set_feet(&self.previous, &self.current);
+        p1.set_foot(&self.current);
+        p2.set_feet(&self.current, &self.next);
+        p3.set_foot(&self.next);
+        self.phases = PhaseTimes::of(robot);
+        self.step_x = robot.step_length_m;
+        self.step_y = robot.step_width(footholds.support);
+        self.omega = robot.omega_per_s;
+        self.height = robot.height_m;
+        self.gravity = robot.gravity_mps2;
+        self.friction = robot.friction_coefficient;
+        self.ds2_offsets = [Interval::new(0.0, 0.0); 2];
+        self.ds2_offsets = dcm::second_ds_offsets(self);
+    }
+
+    /// The feet in contact during a phase (one or two; no allocation).
+    pub fn feet_in_contact(&self, phase: Phase) -> impl Iterator<Item = (FootId, &Foot)> {
+        let (first, second) = match phase {
+            Phase::Ds1 => (
                 (FootId::Previous, &self.previous),
+                Some((FootId::Current, &self.current)),
+            ),
+            Phase::Ss1 => ((FootId::Current, &self.current), None),
+            Phase::Ds2 => (
                 (FootId::Current, &self.current),
-            ],
-            Phase::Ss1 => vec![(FootId::Current, &self.current)],
-            Phase::Ds2 => vec![(FootId::Current, &self.current), (FootId::Next, &self.next)],
-            Phase::Ss2 => vec![(FootId::Next, &self.next)],
-        }
+                Some((FootId::Next, &self.next)),
+            ),
+            Phase::Ss2 => ((FootId::Next, &self.next), None),
+        };
+        std::iter::once(first).chain(second)
     }
 
     /// Support polygon of the phase at time t.
@@ -531,10 +547,16 @@ impl Constraints {
 
     /// Every row at time t, appended to `out` in a fixed order.
     pub fn rows_at(&self, t: f64, out: &mut Vec<Row>) {
+        self.for_each_row(t, |row| out.push(row));
+    }
+
+    /// Every row at time t, in the order of [`Constraints::rows_at`], to `f` (no
+    /// allocation).
+    pub fn for_each_row(&self, t: f64, mut f: impl FnMut(Row)) {
         let phase = self.phases.phase_at(t);
         let mut key = (phase.index() as u16) << 10;
         let mut push = |label: Label, g: [f64; 9], c: f64| {
-            out.push(Row { label, key, g, c });
+            f(Row { label, key, g, c });
             key += 1;
         };
         if self.spec.dcm {
@@ -560,6 +582,21 @@ impl Constraints {
         self.rows_at(t, &mut v);
         v
     }
+}
+
+/// The soles of previous, current and next for `robot` on `footholds`.
+fn feet(robot: &Robot, footholds: &Footholds) -> [Foot; 3] {
+    let foot = |center, side: Side| Foot {
+        center,
+        rect_x: robot.foot_x_m,
+        rect_y: robot.foot_y(side),
+    };
+    let support = footholds.support;
+    [
+        foot(footholds.previous, support.other()),
+        foot(footholds.current, support),
+        foot(footholds.next, support.other()),
+    ]
 }
 
 /// Helper for the family modules: a label at time t.

@@ -707,10 +707,19 @@ pub fn accumulate_linear(f: &mut [f64], bv: &[f64], r: usize, w: &Mat9, mu: &Eta
     for (k, v) in g.iter_mut().enumerate() {
         *v = -wmu[k];
     }
-    let mut row = vec![0.0; 3 * r];
-    row_from_basis(&g, bv, r, &mut row);
-    for (fi, ri) in f.iter_mut().zip(&row) {
-        *fi += ri;
+    // `f += row_from_basis(g)`, entry by entry with the same sums (no row buffer: a replan
+    // forms its linear term on the hot path).
+    for axis in 0..3 {
+        for j in 0..r.min(f.len().saturating_sub(axis * r)) {
+            let mut v = 0.0;
+            for d in 0..3 {
+                let gv = g[3 * d + axis];
+                if gv != 0.0 {
+                    v += gv * bv[d * r + j];
+                }
+            }
+            f[axis * r + j] += v;
+        }
     }
 }
 

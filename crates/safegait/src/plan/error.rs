@@ -35,7 +35,7 @@ pub enum PlanError {
         plan: Box<Plan>,
     },
     /// The plan violates a constraint beyond tolerance (returned for inspection only).
-    #[error("unsafe plan: {} violated by {:.3e} ({} formulation)", report.violation_worst.as_deref().unwrap_or("a constraint"), report.violation_max_dense, report.formulation)]
+    #[error("unsafe plan: {} violated by {:.3e} ({} formulation)", report.violation_worst.map(|l| l.to_string()).as_deref().unwrap_or("a constraint"), report.violation_max_dense, report.formulation)]
     Unsafe {
         /// The violation report.
         report: Box<PlanReport>,

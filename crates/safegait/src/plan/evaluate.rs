@@ -23,7 +23,7 @@ pub(super) struct Measured {
     pub(super) dcm_n: usize,
 }
 
-/// The samples in the world frame, filled by [`evaluate`] (buffers reused between plans).
+/// The samples in the world frame, filled by [`evaluate`] (the plan's buffers, reused).
 #[derive(Debug, Default)]
 pub(super) struct WorldSamples {
     pub(super) eta: Vec<Eta>,
@@ -80,6 +80,9 @@ fn evaluate_inline(args: Evaluate) -> Measured {
     out.eta.clear();
     out.dcm.clear();
     out.cop.clear();
+    out.eta.reserve(n);
+    out.dcm.reserve(n);
+    out.cop.reserve(n);
     let mut m = Measured::default();
     let next: Vector3<f64> = cons.next.center;
     let step_time = cons.phases.step_time;

@@ -29,7 +29,7 @@ pub use generator::{
 };
 pub use lckmp::LcKmp;
 pub use planner::Planner;
-pub use report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing};
+pub use report::{DcmErrors, FamilyViolations, PlanReport, QpStats, StageTiming, Timing, Warning};
 pub use settings::{PlannerSettings, SearchSettings};
 pub use two_step::Plan;
 pub use verify::verify_trajectory;

@@ -12,9 +12,9 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::constraints::compiled::{CompiledRows, TimeTable};
+use crate::constraints::compiled::{CompiledBuffers, CompiledRows, TimeTable};
 use crate::constraints::diagnose;
-use crate::constraints::{Family, Label, Phase};
+use crate::constraints::{Constraints, Family, Label, Phase};
 use crate::learn::kmp::{BasisTable, LANES, eta_from_basis, row_from_basis};
 use crate::learn::skill::{COARSE_STRIDE, ConstraintTimes, Skill};
 use crate::model::{Eta, PlanRequest};
@@ -24,7 +24,7 @@ use super::desired::DesiredPoint;
 use super::error::PlanError;
 use super::evaluate::{Evaluate, Measured, WorldSamples, evaluate};
 use super::problem::Problem;
-use super::report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing};
+use super::report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing, Warning};
 use super::scan::{Margins, ScanMode, Scratch, Stats, margins, neighbours, scan};
 use super::settings::PlannerSettings;
 use super::two_step::Plan;
@@ -54,9 +54,27 @@ impl Planner {
     }
 
     /// Plan two steps on `request.footholds` (Sections IV-VI), verify on the dense grid and
-    /// report.
+    /// report: [`Planner::plan_into`] into a new plan.
     pub fn plan(&mut self, request: &PlanRequest) -> Result<Plan, PlanError> {
-        self.core.plan(&self.skill, request)
+        let mut plan = Plan::empty(&self.skill);
+        self.core
+            .plan_into(&self.skill, request, &mut plan)?
+            .into_result(plan)
+    }
+
+    /// Plan two steps on `request.footholds` into `plan`, reusing its buffers (samples, DCM,
+    /// CoP, coefficients, rows, labels): after the first plan into the same `plan`, a
+    /// verified replan allocates nothing (for a control loop; `tests/alloc.rs` counts).
+    ///
+    /// `plan` may come from any planner; it is overwritten whole. On
+    /// [`PlanError::NotCapturable`] and [`PlanError::Unsafe`] it holds the plan that was
+    /// found (the error carries a copy); after any other error its content is unspecified
+    /// (but still a plan that can be read and replanned into).
+    pub fn plan_into(&mut self, request: &PlanRequest, plan: &mut Plan) -> Result<(), PlanError> {
+        match self.core.plan_into(&self.skill, request, plan)? {
+            Verdict::Safe => Ok(()),
+            verdict => Err(verdict.into_error(plan.clone())),
+        }
     }
 
     /// Forget the previous plan (the next plan starts cold).
@@ -93,7 +111,10 @@ impl Skill {
         request: &PlanRequest,
         settings: &PlannerSettings,
     ) -> Result<Plan, PlanError> {
-        Core::new(self, settings.clone()).plan(self, request)
+        let mut plan = Plan::empty(self);
+        Core::new(self, settings.clone())
+            .plan_into(self, request, &mut plan)?
+            .into_result(plan)
     }
 
     /// A reusable, warm-starting planner with default settings; it shares this skill.
@@ -107,12 +128,20 @@ impl Skill {
     }
 }
 
+/// Rows a planner's QP holds before its buffers grow (a warm Task 2 replan adds about 45;
+/// at most `n` of them are active).
+const ROW_CAPACITY: usize = 512;
+
 /// What a planner keeps between plans: settings, the solver, buffers and warm rows.
 struct Core {
     settings: PlannerSettings,
     solver: ActiveSetSolver<Arc<DenseQp>>,
     scratch: Scratch,
-    world: WorldSamples,
+    /// The buffers of the compiled rows, kept between plans.
+    compiled: CompiledBuffers,
+    /// The rows of the plan before the last one (the plan holds the last one's), rebuilt in
+    /// place by the next plan: the two sets of buffers take turns.
+    spare: Option<Constraints>,
     /// Active rows of the previous plan: (row key, time index in the constraint table).
     warm: Vec<(u16, usize)>,
     warm_start: bool,
@@ -197,28 +226,50 @@ struct Generation {
 
 impl Core {
     fn new(skill: &Skill, settings: PlannerSettings) -> Self {
-        let solver = ActiveSetSolver::new(
+        let mut solver = ActiveSetSolver::new(
             Arc::clone(&skill.qp),
             &skill.f_reference,
             settings.qp.clone(),
         );
+        // Room for the rows of any ordinary plan, so that replans do not allocate (buffers
+        // that a plan outgrows still grow, once).
+        solver.reserve_rows(ROW_CAPACITY);
+        let n = skill.basis.dim();
+        let mut scratch = Scratch::default();
+        scratch.labels.reserve(ROW_CAPACITY);
+        scratch.keys.reserve(ROW_CAPACITY);
+        scratch.new_rows.reserve(ROW_CAPACITY);
+        scratch.warm_rows.reserve(n);
+        scratch.binding.reserve(n);
+        scratch.local_blocks.reserve(skill.dense.blocks());
         Core {
             settings,
             solver,
-            scratch: Scratch::default(),
-            world: WorldSamples::default(),
-            warm: Vec::new(),
+            scratch,
+            compiled: CompiledBuffers::default(),
+            spare: None,
+            warm: Vec::with_capacity(n),
             warm_start: true,
         }
     }
 
-    /// Plan two steps on `request.footholds` (Sections IV-VI), verify on the dense grid and
-    /// report.
-    fn plan(&mut self, skill: &Skill, request: &PlanRequest) -> Result<Plan, PlanError> {
+    /// Plan two steps on `request.footholds` (Sections IV-VI) into `plan`, verify on the
+    /// dense grid and report; the verdict says whether the plan is one to return.
+    fn plan_into(
+        &mut self,
+        skill: &Skill,
+        request: &PlanRequest,
+        plan: &mut Plan,
+    ) -> Result<Verdict, PlanError> {
         let start = Instant::now();
         let mut stages = StageTiming::default();
-        let problem = Problem::new(skill, request, self.settings.project_uncapturable_state)?;
-        let compiled = CompiledRows::new(&problem.cons);
+        let mut problem = Problem::new_in(
+            skill,
+            request,
+            self.settings.project_uncapturable_state,
+            self.spare.take(),
+        )?;
+        let compiled = CompiledRows::new_in(&problem.cons, std::mem::take(&mut self.compiled));
         let dense_mode = skill.formulation.constraint_times == ConstraintTimes::Dense;
         let (table, times) = if dense_mode {
             (&skill.dense, &skill.dense_times)
@@ -233,22 +284,30 @@ impl Core {
         };
         self.assemble(skill, &problem, &rows);
         stages.assembly = ms_since(start);
-        let generation = match self.generate(skill, &rows, dense_mode, &mut stages) {
+        let generation = self.generate(skill, &rows, dense_mode, &mut stages);
+        let generation = match generation {
             Ok(g) => g,
             Err(e) => {
                 self.warm.clear();
+                self.compiled = compiled.into_buffers();
+                self.spare = Some(problem.cons);
                 return Err(self.qp_failure(e));
             }
         };
-        let plan = self.measure(skill, &problem, &compiled, generation, stages, start);
-        drop(compiled);
-        finish(
+        self.measure(skill, &problem, &compiled, generation, stages, start, plan);
+        self.compiled = compiled.into_buffers();
+        std::mem::swap(&mut plan.canonical, &mut problem.cons);
+        let Problem {
+            cons, projected, ..
+        } = problem;
+        self.spare = Some(cons);
+        Ok(verdict(
             plan,
             request,
-            problem.projected,
+            projected,
             &self.settings,
             &self.scratch.binding,
-        )
+        ))
     }
 
     /// Assembly: the linear term of the desired points, the solver reset, and the previous
@@ -264,7 +323,8 @@ impl Core {
         if !self.warm_start || self.warm.is_empty() {
             return;
         }
-        let mut idx = Vec::with_capacity(self.warm.len());
+        let mut idx = std::mem::take(&mut s.warm_rows);
+        idx.clear();
         for &(key, k) in &self.warm {
             if k >= rows.times.len() {
                 continue;
@@ -285,6 +345,7 @@ impl Core {
         }
         // A failed warm start only costs time: the cold path below is still exact.
         let _ = self.solver.warm_start(&idx);
+        self.scratch.warm_rows = idx;
     }
 
     /// LC-KMP with lazy rows, coarse to fine: coarse scans (every `coarse_stride`-th
@@ -442,7 +503,9 @@ impl Core {
     }
 
     /// Verification (every true row on the dense grid and at the reference times), the
-    /// evaluation at 1 kHz in the world frame, and the report.
+    /// evaluation at 1 kHz in the world frame, and the report, into `plan` (its buffers
+    /// reused; everything but its rows, which the caller swaps in).
+    #[allow(clippy::too_many_arguments)]
     fn measure(
         &mut self,
         skill: &Skill,
@@ -451,8 +514,11 @@ impl Core {
         generation: Generation,
         mut stages: StageTiming,
         start: Instant,
-    ) -> Plan {
-        let z = self.solver.x().to_vec();
+        plan: &mut Plan,
+    ) {
+        plan.z.clear();
+        plan.z.extend_from_slice(self.solver.x());
+        let z = &plan.z;
         self.warm.clear();
         let keys = &self.scratch.keys;
         self.warm.extend(
@@ -462,7 +528,7 @@ impl Core {
                 .filter_map(|&i| keys.get(i).copied()),
         );
         let t_ver = Instant::now();
-        let (dense, grid) = self.verify(skill, compiled, &z, &generation);
+        let (dense, grid) = self.verify(skill, compiled, z, &generation);
         let label_of = |w: Option<(Phase, usize, usize)>, times: &TimeTable| {
             w.map(|(p, i, k)| compiled.row_at(&compiled.templates(p)[i], times, k).label)
         };
@@ -471,6 +537,12 @@ impl Core {
 
         let t_eval = Instant::now();
         let s = &self.scratch;
+        // The plan's own sample buffers, filled in place.
+        let mut world = WorldSamples {
+            eta: std::mem::take(&mut plan.samples),
+            dcm: std::mem::take(&mut plan.dcm),
+            cop: std::mem::take(&mut plan.cop),
+        };
         let measured = evaluate(Evaluate {
             blocks: &s.sample_blocks,
             count: s.sample_count,
@@ -478,8 +550,11 @@ impl Core {
             phases: &skill.dense_times,
             frame: &problem.frame,
             cons: &problem.cons,
-            out: &mut self.world,
+            out: &mut world,
         });
+        plan.samples = world.eta;
+        plan.dcm = world.dcm;
+        plan.cop = world.cop;
         let desired_w = problem.desired_c.map(|d| DesiredPoint {
             t: d.t,
             eta: problem.frame.to_world(&d.eta),
@@ -487,12 +562,11 @@ impl Core {
         let r = skill.basis.rank();
         let mut errors = [[0.0; 3]; 4];
         for (k, bv) in skill.desired_basis.iter().enumerate() {
-            let ew = problem.frame.to_world(&eta_from_basis(bv, &z, r));
+            let ew = problem.frame.to_world(&eta_from_basis(bv, z, r));
             for a in 0..3 {
                 errors[k][a] = ew[a] - desired_w[k].eta[a];
             }
         }
-        let samples = std::mem::take(&mut self.world.eta);
         let verified = generation.converged
             && dense.max <= self.settings.verify_tol
             && z.iter().all(|v| v.is_finite());
@@ -507,14 +581,17 @@ impl Core {
             evaluations: s.evaluations,
             iterations: self.solver.iterations(),
         };
-        let active = self
-            .solver
-            .active_rows()
-            .iter()
-            .filter_map(|&i| s.labels.get(i))
-            .map(|l| l.to_string())
-            .collect();
-        // Named only if the request's state turns out not to be capturable (`finish`).
+        let labels = &s.labels;
+        let active = &mut plan.report.active_constraints;
+        active.clear();
+        active.extend(
+            self.solver
+                .active_rows()
+                .iter()
+                .filter_map(|&i| labels.get(i))
+                .copied(),
+        );
+        // Named only if the request's state turns out not to be capturable (`verdict`).
         self.scratch.binding.clear();
         let labels = &self.scratch.labels;
         self.scratch.binding.extend(
@@ -525,42 +602,42 @@ impl Core {
                 .filter(|l| l.t <= 0.05)
                 .copied(),
         );
-        let report = build_report(ReportParts {
-            skill,
-            problem,
-            generation: &generation,
-            dense: &dense,
-            grid: &grid,
-            dense_worst,
-            measured: &measured,
-            errors,
-            final_eta: samples.last().copied().unwrap_or_else(Eta::zeros),
-            verified,
-            active,
-            qp,
-        });
-        let mut report = report;
+        build_report(
+            ReportParts {
+                skill,
+                problem,
+                generation: &generation,
+                dense: &dense,
+                grid: &grid,
+                dense_worst,
+                measured: &measured,
+                errors,
+                final_eta: plan.samples.last().copied().unwrap_or_else(Eta::zeros),
+                verified,
+                qp,
+            },
+            &mut plan.report,
+        );
         stages.evaluation = ms_since(t_eval);
-        report.timing_ms = Timing {
+        plan.report.timing_ms = Timing {
             learn: skill.learn_ms,
             plan: ms_since(start),
             stages,
         };
-        Plan {
-            basis: Arc::clone(&skill.basis),
-            robot: Arc::clone(&skill.robot),
-            z,
-            frame: problem.frame,
-            canonical: problem.cons.clone(),
-            world: std::sync::OnceLock::new(),
-            footholds: problem.world,
-            desired: desired_w,
-            times: Arc::clone(&skill.dense_times_s),
-            samples,
-            dcm: std::mem::take(&mut self.world.dcm),
-            cop: std::mem::take(&mut self.world.cop),
-            report,
+        if !Arc::ptr_eq(&plan.basis, &skill.basis) {
+            plan.basis = Arc::clone(&skill.basis);
         }
+        if !Arc::ptr_eq(&plan.robot, &skill.robot) {
+            plan.robot = Arc::clone(&skill.robot);
+        }
+        if !Arc::ptr_eq(&plan.times, &skill.dense_times_s) {
+            plan.times = Arc::clone(&skill.dense_times_s);
+        }
+        plan.frame = problem.frame;
+        // The world-frame rows of the previous plan, if they were asked for, are stale.
+        plan.world.take();
+        plan.footholds = problem.world;
+        plan.desired = desired_w;
     }
 
     /// The dense-grid statistics (in dense mode the last, converged scan already was that
@@ -627,12 +704,12 @@ struct ReportParts<'a> {
     errors: [[f64; 3]; 4],
     final_eta: Eta,
     verified: bool,
-    active: Vec<String>,
     qp: QpStats,
 }
 
-/// The report of a plan (timings are filled in by the caller).
-fn build_report(p: ReportParts) -> PlanReport {
+/// The report of a plan into `out`, its buffers reused (the active rows and the timings are
+/// filled in by the caller).
+fn build_report(p: ReportParts, out: &mut PlanReport) {
     let m = p.measured;
     let err_max = p
         .errors
@@ -640,84 +717,106 @@ fn build_report(p: ReportParts) -> PlanReport {
         .flatten()
         .fold(0.0f64, |a, e| a.max(e.abs()));
     let final_velocity = [p.final_eta[3], p.final_eta[4], p.final_eta[5]];
-    let mut warnings = Vec::new();
+    let warnings = &mut out.warnings;
+    warnings.clear();
     if !p.generation.converged {
-        warnings.push(format!(
-            "row generation stopped after {} rounds without converging",
-            p.generation.rounds
-        ));
+        warnings.push(Warning::NotConverged {
+            rounds: p.generation.rounds,
+        });
     }
     if err_max > 3e-3 {
-        warnings.push(format!(
-            "a desired point is missed by {err_max:.4} m (> 3 mm)"
-        ));
+        warnings.push(Warning::DesiredPointMissed { error_m: err_max });
     }
     let speed = final_velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
     if speed > 1e-3 {
-        warnings.push(format!(
-            "the plan does not end at rest: |dc(2T)| = {speed:.4} m/s"
-        ));
+        warnings.push(Warning::NotAtRest { speed_mps: speed });
     }
     if m.cop_out > 5e-3 {
-        warnings.push(format!(
-            "the implied CoP leaves the support region by {:.4} m",
-            m.cop_out
-        ));
+        warnings.push(Warning::CopOutside {
+            distance_m: m.cop_out,
+        });
     }
     let spec = &p.problem.cons.spec;
-    let by_family = Family::ALL
-        .iter()
-        .filter(|f| match f {
+    out.violation_by_family.clear();
+    for f in Family::ALL {
+        let on = match f {
             Family::Dcm => spec.dcm,
             Family::Cop => spec.cop,
             Family::Vertical => spec.vertical,
             Family::Omega => spec.omega,
             Family::Friction => spec.friction,
-        })
-        .map(|f| (f.name().to_string(), p.dense.by_family[f.index()]))
-        .collect();
+        };
+        if on {
+            out.violation_by_family.set(f, p.dense.by_family[f.index()]);
+        }
+    }
     let n = m.dcm_n.max(1) as f64;
-    PlanReport {
-        formulation: p.skill.formulation.name.clone(),
-        verified: p.verified,
-        desired_point_error_max_m: err_max,
-        desired_point_errors_m: p.errors,
-        violation_max_grid: p.grid.max,
-        violation_max_dense: p.dense.max,
-        violation_worst: p
-            .dense_worst
-            .filter(|_| p.dense.max > 0.0)
-            .map(|l| l.to_string()),
-        violation_by_family: by_family,
-        dcm_error_second_step_m: DcmErrors {
-            max: m.dcm_max,
-            mean: [m.dcm_sum[0] / n, m.dcm_sum[1] / n],
-        },
-        final_velocity_mps: final_velocity,
-        cop_outside_support_max_m: m.cop_out,
-        active_constraints: p.active,
-        qp: p.qp,
-        timing_ms: Timing {
-            learn: 0.0,
-            plan: 0.0,
-            stages: StageTiming::default(),
-        },
-        warnings,
+    out.formulation.clear();
+    out.formulation.push_str(&p.skill.formulation.name);
+    out.verified = p.verified;
+    out.desired_point_error_max_m = err_max;
+    out.desired_point_errors_m = p.errors;
+    out.violation_max_grid = p.grid.max;
+    out.violation_max_dense = p.dense.max;
+    out.violation_worst = p.dense_worst.filter(|_| p.dense.max > 0.0);
+    out.dcm_error_second_step_m = DcmErrors {
+        max: m.dcm_max,
+        mean: [m.dcm_sum[0] / n, m.dcm_sum[1] / n],
+    };
+    out.final_velocity_mps = final_velocity;
+    out.cop_outside_support_max_m = m.cop_out;
+    out.qp = p.qp;
+    out.timing_ms = Timing {
+        learn: 0.0,
+        plan: 0.0,
+        stages: StageTiming::default(),
+    };
+}
+
+/// Whether a plan that was made is one to return: a plan that does not start at the
+/// requested state ([`PlanError::NotCapturable`]), or one that failed verification
+/// ([`PlanError::Unsafe`]), is returned inside an error.
+enum Verdict {
+    Safe,
+    NotCapturable { error_m: f64, binding: Vec<String> },
+    Unsafe,
+}
+
+impl Verdict {
+    /// The error of a plan that is not safe to return (it carries the plan).
+    fn into_error(self, plan: Plan) -> PlanError {
+        match self {
+            Verdict::NotCapturable { error_m, binding } => PlanError::NotCapturable {
+                error_m,
+                binding,
+                plan: Box::new(plan),
+            },
+            Verdict::Safe | Verdict::Unsafe => PlanError::Unsafe {
+                report: Box::new(plan.report.clone()),
+                plan: Box::new(plan),
+            },
+        }
+    }
+
+    /// The plan, or the error that carries it.
+    fn into_result(self, plan: Plan) -> Result<Plan, PlanError> {
+        match self {
+            Verdict::Safe => Ok(plan),
+            v => Err(v.into_error(plan)),
+        }
     }
 }
 
-/// The plan as the caller gets it: a plan that does not start at the requested state
-/// ([`PlanError::NotCapturable`]), or one that failed verification ([`PlanError::Unsafe`]),
-/// is an error that carries it.
-fn finish(
-    plan: Plan,
+/// The verdict on `plan` for `request` (nothing is allocated for a safe plan).
+fn verdict(
+    plan: &Plan,
     request: &PlanRequest,
     projected: Option<(f64, Vec<String>)>,
     settings: &PlannerSettings,
     binding_at_start: &[Label],
-) -> Result<Plan, PlanError> {
+) -> Verdict {
     if let Some(state) = request.initial_state {
-        let e0 = plan.samples[0];
+        let e0 = plan.samples.first().copied().unwrap_or_else(Eta::zeros);
         let d =
             ((e0[0] - state[0]).powi(2) + (e0[1] - state[1]).powi(2) + (e0[2] - state[2]).powi(2))
                 .sqrt();
@@ -731,20 +830,16 @@ fn finish(
                 });
                 binding.splice(0..0, moved);
             }
-            return Err(PlanError::NotCapturable {
+            return Verdict::NotCapturable {
                 error_m: d,
                 binding,
-                plan: Box::new(plan),
-            });
+            };
         }
     }
     if !plan.report.verified {
-        return Err(PlanError::Unsafe {
-            report: Box::new(plan.report.clone()),
-            plan: Box::new(plan),
-        });
+        return Verdict::Unsafe;
     }
-    Ok(plan)
+    Verdict::Safe
 }
 
 fn ms_since(t: Instant) -> f64 {

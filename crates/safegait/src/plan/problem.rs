@@ -31,10 +31,22 @@ impl Problem {
     /// Validate `request` for the skill's robot and set up its canonical-frame problem. A
     /// current state outside the rows at `t = 0` is refused (phase one), or, with
     /// `project_state`, moved to the nearest capturable state.
+    #[cfg(feature = "apps")]
     pub(crate) fn new(
         skill: &Skill,
         request: &PlanRequest,
         project_state: bool,
+    ) -> Result<Problem, PlanError> {
+        Self::new_in(skill, request, project_state, None)
+    }
+
+    /// [`Problem::new`] with the rows built in the buffers of `recycled` (an earlier
+    /// problem's), so that a replan allocates nothing here.
+    pub(crate) fn new_in(
+        skill: &Skill,
+        request: &PlanRequest,
+        project_state: bool,
+        recycled: Option<Constraints>,
     ) -> Result<Problem, PlanError> {
         let robot = &skill.robot;
         let valid = request.validate(robot).map_err(|e| match e {
@@ -45,7 +57,14 @@ impl Problem {
         let frame = Frame::of(&world);
         let canon_f = frame.footholds_to_canonical(&world);
         let mut canon_state = valid.initial_state().map(|s| frame.to_canonical(s));
-        let cons = Constraints::new(robot, &canon_f, skill.formulation.constraints.clone());
+        let spec = &skill.formulation.constraints;
+        let cons = match recycled {
+            Some(mut c) => {
+                c.rebuild(robot, &canon_f, spec);
+                c
+            }
+            None => Constraints::new(robot, &canon_f, spec.clone()),
+        };
         let mut projected = None;
         if let Some(state) = &mut canon_state {
             // Phase one: a state outside the rows at t = 0 cannot start any safe plan.

@@ -2,10 +2,11 @@
 //! criteria: desired points, rows on the grid and on the 1 ms grid, DCM errors of Tables
 //! III/IV, the implied CoP, the QP's work and the time it took).
 
-use std::collections::BTreeMap;
 use std::fmt;
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
+
+use crate::constraints::{Family, Label};
 
 /// DCM errors over the second step (Tables III/IV).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -82,10 +83,12 @@ pub struct PlanReport {
     pub violation_max_grid: f64,
     /// Largest row violation on the dense 1 ms grid (row units; 0 when none).
     pub violation_max_dense: f64,
-    /// Label of the worst dense-grid violation, if any.
-    pub violation_worst: Option<String>,
-    /// Largest dense-grid violation per constraint family.
-    pub violation_by_family: BTreeMap<String, f64>,
+    /// Label of the worst dense-grid violation, if any (written as its name,
+    /// `family/phase/axis/bound (variant) at t=... s`).
+    #[serde(serialize_with = "label_name")]
+    pub violation_worst: Option<Label>,
+    /// Largest dense-grid violation per constraint family of the formulation.
+    pub violation_by_family: FamilyViolations,
     /// DCM errors against the desired DCM `d^{i+1}` over the second step `[T, 2T]`.
     pub dcm_error_second_step_m: DcmErrors,
     /// CoM velocity at 2T (m/s).
@@ -93,14 +96,198 @@ pub struct PlanReport {
     /// Largest distance of the implied CoP (eq. 7, true omega of eq. 8) outside the
     /// support region of its phase (m).
     pub cop_outside_support_max_m: f64,
-    /// Labels of the rows active at the solution.
-    pub active_constraints: Vec<String>,
+    /// Labels of the rows active at the solution (written as their names).
+    #[serde(serialize_with = "label_names")]
+    pub active_constraints: Vec<Label>,
     /// QP statistics.
     pub qp: QpStats,
     /// Timings.
     pub timing_ms: Timing,
-    /// Things the user should know (e.g. a desired point not met).
-    pub warnings: Vec<String>,
+    /// Things the user should know (e.g. a desired point not met), written as sentences.
+    pub warnings: Vec<Warning>,
+}
+
+/// A label as its name (labels are data in a report and become text only when written).
+fn label_name<S: Serializer>(label: &Option<Label>, s: S) -> Result<S::Ok, S::Error> {
+    match label {
+        Some(l) => s.collect_str(l),
+        None => s.serialize_none(),
+    }
+}
+
+/// Labels as their names.
+fn label_names<S: Serializer>(labels: &[Label], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(labels.iter().map(Named))
+}
+
+/// Serialises as its `Display` text.
+struct Named<'a, T: fmt::Display>(&'a T);
+
+impl<T: fmt::Display> Serialize for Named<'_, T> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self.0)
+    }
+}
+
+/// Something the user should know about a plan (data; its `Display` is the sentence that
+/// `safegait plan` prints and its JSON writes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Warning {
+    /// The lazy row generation stopped at its round limit without converging.
+    NotConverged {
+        /// Rounds run.
+        rounds: usize,
+    },
+    /// A desired point is missed by more than 3 mm.
+    DesiredPointMissed {
+        /// The largest error (m).
+        error_m: f64,
+    },
+    /// The plan does not end at rest (`|dc(2T)| > 1 mm/s`).
+    NotAtRest {
+        /// `|dc(2T)|` (m/s).
+        speed_mps: f64,
+    },
+    /// The implied CoP leaves the support region by more than 5 mm.
+    CopOutside {
+        /// The largest distance outside (m).
+        distance_m: f64,
+    },
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Warning::NotConverged { rounds } => write!(
+                f,
+                "row generation stopped after {rounds} rounds without converging"
+            ),
+            Warning::DesiredPointMissed { error_m } => {
+                write!(f, "a desired point is missed by {error_m:.4} m (> 3 mm)")
+            }
+            Warning::NotAtRest { speed_mps } => write!(
+                f,
+                "the plan does not end at rest: |dc(2T)| = {speed_mps:.4} m/s"
+            ),
+            Warning::CopOutside { distance_m } => write!(
+                f,
+                "the implied CoP leaves the support region by {distance_m:.4} m"
+            ),
+        }
+    }
+}
+
+impl Serialize for Warning {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// The largest dense-grid violation of each constraint family a formulation has (a fixed
+/// table, no allocation); written as a map from the family's name, in alphabetical order.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FamilyViolations {
+    /// By [`Family::index`]; `None` for a family the formulation does not have.
+    values: [Option<f64>; 5],
+}
+
+impl FamilyViolations {
+    /// The families by name, alphabetically (the order of the map it is written as).
+    const BY_NAME: [Family; 5] = [
+        Family::Cop,
+        Family::Dcm,
+        Family::Friction,
+        Family::Omega,
+        Family::Vertical,
+    ];
+
+    /// Set the violation of a family (it becomes one of the formulation's).
+    pub fn set(&mut self, family: Family, violation: f64) {
+        self.values[family.index()] = Some(violation);
+    }
+
+    /// The violation of a family, `None` if the formulation does not have it.
+    pub fn get(&self, family: Family) -> Option<f64> {
+        self.values[family.index()]
+    }
+
+    /// The violation of a family by its name (`"dcm"`, `"cop"`, ...).
+    pub fn get_by_name(&self, name: &str) -> Option<f64> {
+        Family::ALL
+            .iter()
+            .find(|f| f.name() == name)
+            .and_then(|&f| self.get(f))
+    }
+
+    /// `(family, violation)` of every family the formulation has, alphabetically by name.
+    pub fn iter(&self) -> impl Iterator<Item = (Family, f64)> + '_ {
+        Self::BY_NAME
+            .into_iter()
+            .filter_map(|f| self.get(f).map(|v| (f, v)))
+    }
+
+    /// Number of families.
+    pub fn len(&self) -> usize {
+        self.values.iter().flatten().count()
+    }
+
+    /// True if no family is set.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Forget every family.
+    pub fn clear(&mut self) {
+        self.values = [None; 5];
+    }
+}
+
+impl Serialize for FamilyViolations {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.iter().map(|(f, v)| (f.name(), v)))
+    }
+}
+
+impl PlanReport {
+    /// The report of a plan not made yet (everything zero, not verified), with room for
+    /// `variables` active rows (at most that many are active).
+    pub(super) fn empty(variables: usize) -> Self {
+        PlanReport {
+            formulation: String::new(),
+            verified: false,
+            desired_point_error_max_m: 0.0,
+            desired_point_errors_m: [[0.0; 3]; 4],
+            violation_max_grid: 0.0,
+            violation_max_dense: 0.0,
+            violation_worst: None,
+            violation_by_family: FamilyViolations::default(),
+            dcm_error_second_step_m: DcmErrors {
+                max: [0.0; 2],
+                mean: [0.0; 2],
+            },
+            final_velocity_mps: [0.0; 3],
+            cop_outside_support_max_m: 0.0,
+            active_constraints: Vec::with_capacity(variables),
+            qp: QpStats {
+                variables: 0,
+                rows: 0,
+                active: 0,
+                rounds: 0,
+                coarse_scans: 0,
+                local_scans: 0,
+                dense_scans: 0,
+                evaluations: 0,
+                iterations: 0,
+            },
+            timing_ms: Timing {
+                learn: 0.0,
+                plan: 0.0,
+                stages: StageTiming::default(),
+            },
+            // Every kind of warning once.
+            warnings: Vec::with_capacity(4),
+        }
+    }
 }
 
 impl fmt::Display for PlanReport {

@@ -69,6 +69,8 @@ pub(super) struct Scratch {
     pub(super) local_blocks: Vec<usize>,
     /// Active rows near `t = 0` of the last plan.
     pub(super) binding: Vec<Label>,
+    /// The QP rows of the warm start.
+    pub(super) warm_rows: Vec<usize>,
 }
 
 impl Scratch {

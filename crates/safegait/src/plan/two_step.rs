@@ -6,6 +6,7 @@ use std::sync::{Arc, OnceLock};
 
 use crate::constraints::geometry::Polygon;
 use crate::constraints::{Constraints, Phase};
+use crate::learn::Skill;
 use crate::learn::kmp::KernelBasis;
 use crate::model::{Eta, Footholds, Interval, Robot, vhip};
 
@@ -42,6 +43,39 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// A plan of `skill` not made yet, for [`Planner::plan_into`](super::Planner::plan_into)
+    /// to fill: zero coefficients on the paper's Task 1 footholds, a report that is not
+    /// verified.
+    pub(crate) fn empty(skill: &Skill) -> Plan {
+        let robot = &skill.robot;
+        let footholds = crate::model::Task::Task1.footholds(robot);
+        let frame = Frame::of(&footholds);
+        let canonical = Constraints::new(
+            robot,
+            &frame.footholds_to_canonical(&footholds),
+            skill.formulation.constraints.clone(),
+        );
+        let desired = [0.0; 4].map(|t| DesiredPoint {
+            t,
+            eta: Eta::zeros(),
+        });
+        Plan {
+            basis: Arc::clone(&skill.basis),
+            robot: Arc::clone(robot),
+            z: vec![0.0; skill.basis.dim()],
+            frame,
+            canonical,
+            world: OnceLock::new(),
+            footholds,
+            desired,
+            times: Arc::clone(&skill.dense_times_s),
+            samples: Vec::new(),
+            dcm: Vec::new(),
+            cop: Vec::new(),
+            report: PlanReport::empty(skill.basis.dim()),
+        }
+    }
+
     /// Duration 2T (s).
     pub fn duration(&self) -> f64 {
         self.canonical.phases.end()

@@ -459,7 +459,8 @@ impl<Q: Borrow<DenseQp>> ActiveSetSolver<Q> {
             z: vec![0.0; n],
             rdir: vec![0.0; n],
             work: vec![0.0; n],
-            kept: Vec::new(),
+            // At most `n` rows are active (they are linearly independent).
+            kept: Vec::with_capacity(n * n),
             carried: 0,
             reused: 0,
             iterations: 0,
@@ -470,6 +471,20 @@ impl<Q: Borrow<DenseQp>> ActiveSetSolver<Q> {
         };
         s.reset(f);
         s
+    }
+
+    /// Make room for `rows` rows in all, so that adding up to that many after a
+    /// [`reset`](Self::reset) allocates nothing (a control loop re-solving at every step).
+    pub fn reserve_rows(&mut self, rows: usize) {
+        let n = self.qp.borrow().n;
+        let more = rows.saturating_sub(self.b.len());
+        self.a.reserve(more * n);
+        self.b.reserve(more);
+        self.is_eq.reserve(more);
+        self.norms.reserve(more);
+        self.pos.reserve(more);
+        self.span.reserve(more);
+        self.redundant_at.reserve(more);
     }
 
     /// Start over with linear term `f`: drop all rows and the active set, keep capacity.
