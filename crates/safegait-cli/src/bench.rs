@@ -11,6 +11,10 @@ pub struct BenchArgs {
     /// Replans per series (the first few warm the caches and are included).
     #[arg(long, default_value_t = 500)]
     pub replans: usize,
+    /// Warm Task 2 replans of the control-loop series (one plan reused by every replan):
+    /// median, p99, p99.9, max and heap allocations per replan.
+    #[arg(long, default_value_t = 10_000)]
+    pub loop_replans: usize,
     /// Learns per measurement of the learning time.
     #[arg(long, default_value_t = 10)]
     pub learns: usize,
@@ -89,6 +93,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             series.push(bench::bench_replans(&skill, task, &requests, warm));
         }
     }
+    let loop_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.loop_replans, 11);
+    let counter = crate::alloc_count::allocations;
+    let control_loop =
+        bench::bench_control_loop(&skill, Task::Task2, &loop_requests, Some(&counter));
     let sf_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.straightforward, 3);
     let straight = bench::bench_straightforward(&skill, &sf_requests);
     let scaling = if args.no_scaling {
@@ -121,6 +129,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
         let v = json!({
             "machine": machine(),
             "replan_ms": task2_warm.as_ref().map(|b| b.replan_ms),
+            "control_loop": control_loop,
+            "allocations_per_replan": control_loop.allocations_per_replan,
             "learn_ms": learn.whole,
             "learn_stages_ms": learn,
             "straightforward": straight,
@@ -153,6 +163,20 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     for b in &series {
         print_series(b);
     }
+    let l = &control_loop;
+    outln!(
+        "\ncontrol loop: {} warm {} replans into one plan ({} failed verification): median {:.3} ms, p99 {:.3} ms, p99.9 {:.3} ms, max {:.3} ms; heap allocations per replan after the first: {} (most in one: {}; first: {})",
+        l.replans,
+        l.task,
+        l.failures,
+        l.replan_ms.median,
+        l.replan_ms.p99,
+        l.replan_ms.p999,
+        l.replan_ms.max,
+        l.allocations_per_replan.unwrap_or(f64::NAN),
+        l.allocations_max.unwrap_or(0),
+        l.allocations_first.unwrap_or(0)
+    );
     if let Some(w) = &task2_warm {
         outln!(
             "\nstraightforward path (Task 2, every row at every 1 ms time = {} rows, cold active set), {} requests: median {:.1} ms ({:.0}x the warm fast path); fast vs straightforward: max CoM difference {:.2e} m, {} requests with a different active set",

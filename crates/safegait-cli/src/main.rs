@@ -13,6 +13,7 @@ macro_rules! out {
     ($($arg:tt)*) => { $crate::stdout::text(format_args!($($arg)*)) };
 }
 
+mod alloc_count;
 mod stdout;
 
 mod bench;

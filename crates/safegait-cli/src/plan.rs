@@ -91,7 +91,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
     if unsafe_plan && !args.allow_unsafe {
         eprintln!(
             "error: the plan violates a safety constraint ({}, by {:.3e}); nothing written. Pass --allow-unsafe to write it anyway.",
-            plan.report.violation_worst.map(|l| l.to_string()).as_deref().unwrap_or("?"),
+            plan.report
+                .violation_worst
+                .map(|l| l.to_string())
+                .as_deref()
+                .unwrap_or("?"),
             plan.report.violation_max_dense
         );
         return Ok(EXIT_UNSAFE);

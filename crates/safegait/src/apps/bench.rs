@@ -22,7 +22,7 @@ use crate::model::robot::Robot;
 use crate::plan::{PlanError, PlanRequest, PlannerSettings, StageTiming};
 use crate::util::rng::Rng;
 
-/// Median, 95th percentile and maximum of a sample (ms).
+/// Median, percentiles and extremes of a sample (ms).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Summary {
     /// Median.
@@ -31,6 +31,8 @@ pub struct Summary {
     pub p95: f64,
     /// 99th percentile (nearest rank).
     pub p99: f64,
+    /// 99.9th percentile (nearest rank; the 10th largest of 10^4).
+    pub p999: f64,
     /// Minimum.
     pub min: f64,
     /// Maximum.
@@ -47,6 +49,7 @@ impl Summary {
                 median: 0.0,
                 p95: 0.0,
                 p99: 0.0,
+                p999: 0.0,
                 min: 0.0,
                 max: 0.0,
                 n: 0,
@@ -59,6 +62,7 @@ impl Summary {
             median: rank(0.5),
             p95: rank(0.95),
             p99: rank(0.99),
+            p999: rank(0.999),
             min: v[0],
             max: v[v.len() - 1],
             n: v.len(),
@@ -215,6 +219,82 @@ pub fn bench_replans(
         active_median: Summary::of(&active).median,
         iterations_median: Summary::of(&iters).median,
         evaluations_median: Summary::of(&evals).median,
+        failures,
+    }
+}
+
+/// A control loop's series of replans: one planner and one plan, every replan into the same
+/// plan ([`Planner::plan_into`](crate::plan::Planner::plan_into)), as a 1 kHz loop would run
+/// them.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopBench {
+    /// Task around which the requests vary.
+    pub task: String,
+    /// Replans timed.
+    pub replans: usize,
+    /// Whole replan latency (ms), every replan including the first.
+    pub replan_ms: Summary,
+    /// Heap allocations per replan after the first (mean over the series; target 0), when
+    /// the caller counts them (`None` otherwise).
+    pub allocations_per_replan: Option<f64>,
+    /// The most allocations of one replan after the first.
+    pub allocations_max: Option<u64>,
+    /// Allocations of the first replan (it sizes the plan's buffers).
+    pub allocations_first: Option<u64>,
+    /// Plans that failed verification (target 0).
+    pub failures: usize,
+}
+
+/// Replay `requests` as a control loop would: one warm planner, one plan reused by every
+/// replan. `allocations`, if given, reads a count of heap allocations (the program's
+/// counting allocator; the library has none of its own) before and after each replan.
+pub fn bench_control_loop(
+    skill: &Arc<Skill>,
+    task: Task,
+    requests: &[PlanRequest],
+    allocations: Option<&dyn Fn() -> u64>,
+) -> LoopBench {
+    let mut planner = skill.planner();
+    let mut times = Vec::with_capacity(requests.len());
+    let mut counts = Vec::with_capacity(requests.len());
+    let mut failures = 0;
+    let mut plan: Option<crate::plan::Plan> = None;
+    for req in requests {
+        let a0 = allocations.map(|f| f());
+        let t0 = Instant::now();
+        let ok = match &mut plan {
+            Some(p) => planner.plan_into(req, p).is_ok(),
+            None => match planner.plan(req) {
+                Ok(p) => {
+                    plan = Some(p);
+                    true
+                }
+                Err(PlanError::Unsafe { plan: p, .. })
+                | Err(PlanError::NotCapturable { plan: p, .. }) => {
+                    plan = Some(*p);
+                    false
+                }
+                Err(_) => false,
+            },
+        };
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        if let (Some(f), Some(a0)) = (allocations, a0) {
+            counts.push(f() - a0);
+        }
+        times.push(ms);
+        if !ok {
+            failures += 1;
+        }
+    }
+    let later = counts.get(1..).unwrap_or(&[]);
+    LoopBench {
+        task: task.name().into(),
+        replans: requests.len(),
+        replan_ms: Summary::of(&times),
+        allocations_per_replan: allocations
+            .map(|_| later.iter().sum::<u64>() as f64 / later.len().max(1) as f64),
+        allocations_max: allocations.map(|_| later.iter().copied().max().unwrap_or(0)),
+        allocations_first: counts.first().copied(),
         failures,
     }
 }
