@@ -16,6 +16,9 @@
 // it requires of them, checks them for NULL and catches panics.
 #![allow(unsafe_code)]
 #![allow(non_camel_case_types)]
+// A `Failure` (152 bytes) is only built on the error path; a success returns `Ok(())`
+// through the same slot, at no measurable cost next to a replan.
+#![allow(clippy::result_large_err)]
 
 use std::cell::RefCell;
 use std::ffi::{CStr, CString, c_char, c_int};

@@ -197,7 +197,7 @@ fn non_finite_samples_are_skipped() {
     skill.demos.demos[0].eta[3][1] = f64::NAN;
     skill.gmm.covariances[0][(0, 0)] = f64::NAN;
     skill.reference.cov[5][(1, 1)] = -1.0;
-    let out = plan_plots(&skill, &plan).expect("plots with NaN samples");
+    let out = plan_plots(skill, &plan).expect("plots with NaN samples");
     for (name, svg) in &out {
         check_xml(svg).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(
@@ -207,7 +207,7 @@ fn non_finite_samples_are_skipped() {
     }
     // The broken GMM component is left out, the others are drawn.
     let active = skill.gmm.priors.iter().filter(|&&p| p > 0.0).count();
-    let ellipses = plots::demos_panel(&skill, 0)
+    let ellipses = plots::demos_panel(skill, 0)
         .items
         .iter()
         .filter(|i| matches!(i, Item::Polygon { label, .. } if label == labels::GMM))
@@ -218,7 +218,7 @@ fn non_finite_samples_are_skipped() {
     plan.samples
         .iter_mut()
         .for_each(|e| *e = crate::model::state::Eta::repeat(f64::NAN));
-    let out = plan_plots(&skill, &plan).expect("plots of an all-NaN plan");
+    let out = plan_plots(skill, &plan).expect("plots of an all-NaN plan");
     assert!(
         out.iter()
             .all(|(_, s)| s.starts_with("<svg") && !s.contains("NaN"))
