@@ -1,13 +1,14 @@
 //! Warm Task 2 replans for profiling; prints medians of time, stages and counts.
 //!
-//! `replan_profile N [coarse_stride warm_neighbours neighbours_dense neighbours_coarse]`.
+//! `replan_profile N [coarse_stride warm_neighbours neighbours_dense neighbours_coarse]`;
+//! `INTO=1` replans into one plan (`Planner::plan_into`), `TAIL=1` prints every replan.
 //! Instruction counts of the replans alone (learning and the request set excluded):
 //! `valgrind --tool=callgrind --toggle-collect='*replay*' target/release/examples/replan_profile 100`.
 use safegait::apps::bench::{self, Summary};
 use safegait::learn::skill::{Formulation, LearnConfig, Skill};
 use safegait::model::footholds::Task;
 use safegait::model::robot::Robot;
-use safegait::plan::{PlanRequest, Planner, PlannerSettings};
+use safegait::plan::{Plan, PlanRequest, Planner, PlannerSettings};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -53,9 +54,18 @@ fn replay(
     requests: &[PlanRequest],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let mut cols: [Vec<f64>; 11] = Default::default();
+    // `INTO=1`: every replan into one plan (`Planner::plan_into`, as a control loop runs).
+    let into = std::env::var_os("INTO").is_some();
+    let mut plan: Option<Plan> = None;
     for req in requests {
         let t0 = Instant::now();
-        let p = planner.plan(req)?;
+        let p = match (&mut plan, into) {
+            (Some(p), true) => {
+                planner.plan_into(req, p)?;
+                &*p
+            }
+            _ => &*plan.insert(planner.plan(req)?),
+        };
         let r = &p.report;
         let values = [
             t0.elapsed().as_secs_f64() * 1e3,
@@ -86,8 +96,8 @@ fn replay(
     let all = Summary::of(&cols[0]);
     let dense_mean = cols[5].iter().sum::<f64>() / cols[5].len().max(1) as f64;
     println!(
-        "time p95 {:.3} p99 {:.3} max {:.3} ms; dense scans per plan {:.2}",
-        all.p95, all.p99, all.max, dense_mean
+        "time p95 {:.3} p99 {:.3} p99.9 {:.3} max {:.3} ms; dense scans per plan {:.2}",
+        all.p95, all.p99, all.p999, all.max, dense_mean
     );
     println!(
         "median {:.3} ms (qp {:.3}, gen {:.3}), evaluations {}, coarse {} local {} dense {} iterations {}",
