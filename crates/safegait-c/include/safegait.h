@@ -17,7 +17,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-// Status of a call: `SG_OK`, or why it failed (details in [`sg_last_error`]).
+// Status of a call: `SG_OK`, or why it failed (details in `sg_last_error`).
 enum sg_status {
   // Success.
   SG_OK = 0,
@@ -67,7 +67,7 @@ struct sg_robot;
 // it alive, so it may be freed before them. Safe to use from several threads at once.
 struct sg_skill;
 
-// What went wrong in the last call on this thread that failed ([`sg_last_error`]). The
+// What went wrong in the last call on this thread that failed (`sg_last_error`). The
 // strings are UTF-8, owned by the library and valid until the next call on this thread
 // that returns a status; NULL when they do not apply.
 struct sg_error_info {
@@ -159,7 +159,7 @@ struct sg_report {
   size_t qp_iterations;
   // Grid times at which the state was evaluated and every row checked.
   size_t qp_evaluations;
-  // Number of warnings ([`sg_plan_warning`]).
+  // Number of warnings (`sg_plan_warning`).
   size_t warnings;
   // Learning the skill (ms, once per skill).
   double learn_ms;
@@ -201,7 +201,7 @@ const char *sg_version(void);
 
 // Load a robot: a built-in name (`"walker2"`, `"coman"`) or the path of a robot TOML file
 // (README, "File formats"). On success `*out` is a new robot, to free with
-// [`sg_robot_free`].
+// `sg_robot_free`.
 //
 // # Safety
 // `name_or_path` is a NUL-terminated string; `out` points to writable storage for a
@@ -211,7 +211,7 @@ enum sg_status sg_robot_load(const char *name_or_path, struct sg_robot **out);
 // Free a robot (NULL is ignored). Skills learned for it keep their own copy.
 //
 // # Safety
-// `robot` is NULL or a robot from [`sg_robot_load`], not used afterwards.
+// `robot` is NULL or a robot from `sg_robot_load`, not used afterwards.
 void sg_robot_free(struct sg_robot *robot);
 
 // The robot's step duration T (s): a plan lasts 2T.
@@ -232,7 +232,7 @@ enum sg_status sg_task_footholds(const struct sg_robot *robot, int task, struct 
 // the shipped Walker2 demonstrations (scaled to the robot when it is another).
 // `formulation` is `"safegait"` (NULL: the default) or `"paper"`; `components` the number of
 // GMM components (0: the default, 8). Takes tens of milliseconds: do it before the control
-// loop. On success `*out` is a new skill, to free with [`sg_skill_free`].
+// loop. On success `*out` is a new skill, to free with `sg_skill_free`.
 //
 // # Safety
 // `robot` is a valid robot; `demos_dir` and `formulation` are NULL or NUL-terminated;
@@ -243,11 +243,11 @@ enum sg_status sg_skill_learn(const struct sg_robot *robot,
                               size_t components,
                               struct sg_skill **out);
 
-// Learn a skill for `robot` from `count` demonstrations in memory (see [`sg_demo`]),
+// Learn a skill for `robot` from `count` demonstrations in memory (see `sg_demo`),
 // recorded on `source` (NULL: on `robot` itself; Remark 3 scales them when the two differ)
 // with support foot `support` (`SG_SIDE_RIGHT` or `SG_SIDE_LEFT`) in the first step. `formulation` and `components` as for
-// [`sg_skill_learn`]. The arrays are copied: they may be freed when the call returns. On
-// success `*out` is a new skill, to free with [`sg_skill_free`].
+// `sg_skill_learn`. The arrays are copied: they may be freed when the call returns. On
+// success `*out` is a new skill, to free with `sg_skill_free`.
 //
 // # Safety
 // `robot` is a valid robot, `source` NULL or a valid robot; `demos` is readable for `count`
@@ -271,7 +271,7 @@ void sg_skill_free(struct sg_skill *skill);
 
 // A planner for `skill` with the default settings; it shares the skill (several planners
 // may, each on its own thread). On success `*out` is a new planner, to free with
-// [`sg_planner_free`].
+// `sg_planner_free`.
 //
 // # Safety
 // `skill` is a valid skill; `out` points to writable storage for a pointer.
@@ -280,7 +280,7 @@ enum sg_status sg_planner_new(const struct sg_skill *skill, struct sg_planner **
 // Free a planner and its share of the skill (NULL is ignored).
 //
 // # Safety
-// `planner` is NULL or a planner from [`sg_planner_new`], not used afterwards.
+// `planner` is NULL or a planner from `sg_planner_new`, not used afterwards.
 void sg_planner_free(struct sg_planner *planner);
 
 // Warm-start each plan from the previous plan's active constraints (`on` non-zero, the
@@ -297,7 +297,7 @@ enum sg_status sg_planner_set_warm_start(struct sg_planner *planner, int on);
 enum sg_status sg_planner_forget(struct sg_planner *planner);
 
 // A new, empty plan handle: `sg_plan` fills it and reuses its buffers from then on. On
-// success `*out` is the handle, to free with [`sg_plan_free`].
+// success `*out` is the handle, to free with `sg_plan_free`.
 //
 // # Safety
 // `out` points to writable storage for a pointer.
@@ -306,7 +306,7 @@ enum sg_status sg_plan_new(struct sg_plan **out);
 // Free a plan (NULL is ignored).
 //
 // # Safety
-// `plan` is NULL or a plan from [`sg_plan_new`], not used afterwards.
+// `plan` is NULL or a plan from `sg_plan_new`, not used afterwards.
 void sg_plan_free(struct sg_plan *plan);
 
 // Plan two steps on `footholds` from the current CoM `state` (9 doubles `[c, dc, ddc]`,
@@ -316,7 +316,7 @@ void sg_plan_free(struct sg_plan *plan);
 //
 // Returns `SG_OK` for a verified plan. On `SG_ERROR_NOT_CAPTURABLE` and `SG_ERROR_UNSAFE`
 // the handle holds the plan that was found, for inspection only; on other errors its
-// content is unspecified (and [`sg_plan_eval`] may answer `SG_ERROR_NO_PLAN`).
+// content is unspecified (and `sg_plan_eval` may answer `SG_ERROR_NO_PLAN`).
 //
 // # Safety
 // `planner` and `plan` are valid and not used by another thread during the call;
@@ -334,7 +334,7 @@ enum sg_status sg_plan(struct sg_planner *planner,
 // `plan` is a valid plan; `out` is writable for 9 doubles.
 enum sg_status sg_plan_eval(const struct sg_plan *plan, double t, double *out);
 
-// The plan's figures into `out` (see [`sg_report`]).
+// The plan's figures into `out` (see `sg_report`).
 //
 // # Safety
 // `plan` is a valid plan; `out` points to a writable `sg_report`.
@@ -369,10 +369,10 @@ enum sg_status sg_plan_active_constraint(const struct sg_plan *plan,
                                          size_t *length);
 
 // Write warning `index` (`0 <= index < warnings`) into `buf` as for
-// [`sg_plan_active_constraint`].
+// `sg_plan_active_constraint`.
 //
 // # Safety
-// As for [`sg_plan_active_constraint`].
+// As for `sg_plan_active_constraint`.
 enum sg_status sg_plan_warning(const struct sg_plan *plan,
                                size_t index,
                                char *buf,
@@ -381,10 +381,10 @@ enum sg_status sg_plan_warning(const struct sg_plan *plan,
 
 // Write the plan's whole report as JSON (the `report` of `safegait plan --json`: every
 // figure, the active constraints, the worst violation, warnings and timings) into `buf` as
-// for [`sg_plan_active_constraint`]. Allocates: not for the control loop.
+// for `sg_plan_active_constraint`. Allocates: not for the control loop.
 //
 // # Safety
-// As for [`sg_plan_active_constraint`].
+// As for `sg_plan_active_constraint`.
 enum sg_status sg_plan_report_json(const struct sg_plan *plan,
                                    char *buf,
                                    size_t capacity,

@@ -4,8 +4,8 @@
 //! Opaque handles: a robot, a skill (learned once, shared by reference counting), a planner
 //! (owns a share of its skill and warm-starts its replans; one thread at a time) and a plan
 //! (owned by the caller, its buffers reused by every `sg_plan` into it, so that a warm replan
-//! allocates nothing). Every function returns an [`sg_status`]; on failure the calling
-//! thread's last error ([`sg_last_error`], [`sg_last_error_message`]) says what went wrong
+//! allocates nothing). Every function returns an `sg_status`; on failure the calling
+//! thread's last error (`sg_last_error`, `sg_last_error_message`) says what went wrong
 //! and where. No panic crosses the boundary: each entry point catches them and returns
 //! `SG_ERROR_PANIC`.
 //!
@@ -34,7 +34,7 @@ use safegait::learn::{Formulation, LearnError, Skill};
 use safegait::model::{Eta, Footholds, InputError, PlanRequest, Robot, Side, Task};
 use safegait::plan::{Plan, PlanError, Planner};
 
-/// Status of a call: `SG_OK`, or why it failed (details in [`sg_last_error`]).
+/// Status of a call: `SG_OK`, or why it failed (details in `sg_last_error`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum sg_status {
@@ -105,7 +105,7 @@ pub struct sg_demo {
     pub columns: usize,
 }
 
-/// What went wrong in the last call on this thread that failed ([`sg_last_error`]). The
+/// What went wrong in the last call on this thread that failed (`sg_last_error`). The
 /// strings are UTF-8, owned by the library and valid until the next call on this thread
 /// that returns a status; NULL when they do not apply.
 #[repr(C)]
@@ -174,7 +174,7 @@ pub struct sg_report {
     pub qp_iterations: usize,
     /// Grid times at which the state was evaluated and every row checked.
     pub qp_evaluations: usize,
-    /// Number of warnings ([`sg_plan_warning`]).
+    /// Number of warnings (`sg_plan_warning`).
     pub warnings: usize,
     /// Learning the skill (ms, once per skill).
     pub learn_ms: f64,
@@ -420,7 +420,7 @@ unsafe fn put<T>(out: *mut *mut T, value: T) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Free a handle made by [`put`].
+/// Free a handle made by `put`.
 ///
 /// # Safety
 /// `p` is NULL or a handle of type `T` from this library, not used afterwards.
@@ -591,7 +591,7 @@ pub extern "C" fn sg_version() -> *const c_char {
 
 /// Load a robot: a built-in name (`"walker2"`, `"coman"`) or the path of a robot TOML file
 /// (README, "File formats"). On success `*out` is a new robot, to free with
-/// [`sg_robot_free`].
+/// `sg_robot_free`.
 ///
 /// # Safety
 /// `name_or_path` is a NUL-terminated string; `out` points to writable storage for a
@@ -613,7 +613,7 @@ pub unsafe extern "C" fn sg_robot_load(
 /// Free a robot (NULL is ignored). Skills learned for it keep their own copy.
 ///
 /// # Safety
-/// `robot` is NULL or a robot from [`sg_robot_load`], not used afterwards.
+/// `robot` is NULL or a robot from `sg_robot_load`, not used afterwards.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sg_robot_free(robot: *mut sg_robot) {
     // SAFETY: the caller's contract.
@@ -745,7 +745,7 @@ fn learn(
 /// the shipped Walker2 demonstrations (scaled to the robot when it is another).
 /// `formulation` is `"safegait"` (NULL: the default) or `"paper"`; `components` the number of
 /// GMM components (0: the default, 8). Takes tens of milliseconds: do it before the control
-/// loop. On success `*out` is a new skill, to free with [`sg_skill_free`].
+/// loop. On success `*out` is a new skill, to free with `sg_skill_free`.
 ///
 /// # Safety
 /// `robot` is a valid robot; `demos_dir` and `formulation` are NULL or NUL-terminated;
@@ -859,11 +859,11 @@ unsafe fn demonstration(d: &sg_demo, index: usize) -> Result<Demonstration, Fail
     })
 }
 
-/// Learn a skill for `robot` from `count` demonstrations in memory (see [`sg_demo`]),
+/// Learn a skill for `robot` from `count` demonstrations in memory (see `sg_demo`),
 /// recorded on `source` (NULL: on `robot` itself; Remark 3 scales them when the two differ)
 /// with support foot `support` (`SG_SIDE_RIGHT` or `SG_SIDE_LEFT`) in the first step. `formulation` and `components` as for
-/// [`sg_skill_learn`]. The arrays are copied: they may be freed when the call returns. On
-/// success `*out` is a new skill, to free with [`sg_skill_free`].
+/// `sg_skill_learn`. The arrays are copied: they may be freed when the call returns. On
+/// success `*out` is a new skill, to free with `sg_skill_free`.
 ///
 /// # Safety
 /// `robot` is a valid robot, `source` NULL or a valid robot; `demos` is readable for `count`
@@ -930,7 +930,7 @@ pub unsafe extern "C" fn sg_skill_free(skill: *mut sg_skill) {
 
 /// A planner for `skill` with the default settings; it shares the skill (several planners
 /// may, each on its own thread). On success `*out` is a new planner, to free with
-/// [`sg_planner_free`].
+/// `sg_planner_free`.
 ///
 /// # Safety
 /// `skill` is a valid skill; `out` points to writable storage for a pointer.
@@ -951,7 +951,7 @@ pub unsafe extern "C" fn sg_planner_new(
 /// Free a planner and its share of the skill (NULL is ignored).
 ///
 /// # Safety
-/// `planner` is NULL or a planner from [`sg_planner_new`], not used afterwards.
+/// `planner` is NULL or a planner from `sg_planner_new`, not used afterwards.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sg_planner_free(planner: *mut sg_planner) {
     // SAFETY: the caller's contract.
@@ -994,7 +994,7 @@ pub unsafe extern "C" fn sg_planner_forget(planner: *mut sg_planner) -> sg_statu
 // Plans.
 
 /// A new, empty plan handle: `sg_plan` fills it and reuses its buffers from then on. On
-/// success `*out` is the handle, to free with [`sg_plan_free`].
+/// success `*out` is the handle, to free with `sg_plan_free`.
 ///
 /// # Safety
 /// `out` points to writable storage for a pointer.
@@ -1007,7 +1007,7 @@ pub unsafe extern "C" fn sg_plan_new(out: *mut *mut sg_plan) -> sg_status {
 /// Free a plan (NULL is ignored).
 ///
 /// # Safety
-/// `plan` is NULL or a plan from [`sg_plan_new`], not used afterwards.
+/// `plan` is NULL or a plan from `sg_plan_new`, not used afterwards.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sg_plan_free(plan: *mut sg_plan) {
     // SAFETY: the caller's contract.
@@ -1021,7 +1021,7 @@ pub unsafe extern "C" fn sg_plan_free(plan: *mut sg_plan) {
 ///
 /// Returns `SG_OK` for a verified plan. On `SG_ERROR_NOT_CAPTURABLE` and `SG_ERROR_UNSAFE`
 /// the handle holds the plan that was found, for inspection only; on other errors its
-/// content is unspecified (and [`sg_plan_eval`] may answer `SG_ERROR_NO_PLAN`).
+/// content is unspecified (and `sg_plan_eval` may answer `SG_ERROR_NO_PLAN`).
 ///
 /// # Safety
 /// `planner` and `plan` are valid and not used by another thread during the call;
@@ -1124,7 +1124,7 @@ pub unsafe extern "C" fn sg_plan_eval(plan: *const sg_plan, t: f64, out: *mut f6
     })
 }
 
-/// The plan's figures into `out` (see [`sg_report`]).
+/// The plan's figures into `out` (see `sg_report`).
 ///
 /// # Safety
 /// `plan` is a valid plan; `out` points to a writable `sg_report`.
@@ -1248,10 +1248,10 @@ pub unsafe extern "C" fn sg_plan_active_constraint(
 }
 
 /// Write warning `index` (`0 <= index < warnings`) into `buf` as for
-/// [`sg_plan_active_constraint`].
+/// `sg_plan_active_constraint`.
 ///
 /// # Safety
-/// As for [`sg_plan_active_constraint`].
+/// As for `sg_plan_active_constraint`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sg_plan_warning(
     plan: *const sg_plan,
@@ -1281,10 +1281,10 @@ pub unsafe extern "C" fn sg_plan_warning(
 
 /// Write the plan's whole report as JSON (the `report` of `safegait plan --json`: every
 /// figure, the active constraints, the worst violation, warnings and timings) into `buf` as
-/// for [`sg_plan_active_constraint`]. Allocates: not for the control loop.
+/// for `sg_plan_active_constraint`. Allocates: not for the control loop.
 ///
 /// # Safety
-/// As for [`sg_plan_active_constraint`].
+/// As for `sg_plan_active_constraint`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sg_plan_report_json(
     plan: *const sg_plan,
