@@ -31,6 +31,14 @@
 //! // The plan ends at rest over the next foothold.
 //! assert!(eta[3].abs() < 1e-9 && eta[4].abs() < 1e-9);
 //! assert!((eta[0] - footholds.next.x).abs() < 0.02);
+//!
+//! // A control loop replans into the same plan: its buffers are reused, and a verified warm
+//! // replan allocates nothing (`tests/alloc.rs`).
+//! let mut plan = plan;
+//! let state = plan.eval(0.0);
+//! let replan = PlanRequest { initial_state: Some(state), ..PlanRequest::new(footholds) };
+//! planner.plan_into(&replan, &mut plan)?;
+//! assert!(plan.report.verified);
 //! # Ok(()) }
 //! ```
 //!
