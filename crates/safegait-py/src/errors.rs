@@ -173,6 +173,8 @@ pub fn plan_error(
     make_plan: impl FnOnce(safegait::plan::Plan) -> PyResult<Py<PyAny>>,
     report_of: impl FnOnce(&Bound<'_, PyAny>) -> PyResult<Py<PyAny>>,
 ) -> PyErr {
+    // The library's own message of the error, for the exceptions that carry a plan.
+    let message = e.to_string();
     match e {
         PlanError::Input(mut e) => {
             e.field = e.field.map(|f| argument(&f).to_string());
@@ -183,13 +185,7 @@ pub fn plan_error(
             infeasible_error(py, &inf)
         }
         PlanError::Qp(e) => SolverError::new_err(format!("QP solver: {e}")),
-        PlanError::Unsafe { report, plan } => {
-            let message = format!(
-                "unsafe plan: {} violated by {:.3e} ({} formulation)",
-                report.violation_worst.as_deref().unwrap_or("a constraint"),
-                report.violation_max_dense,
-                report.formulation
-            );
+        PlanError::Unsafe { plan, .. } => {
             let err = UnsafePlanError::new_err(message);
             let plan = match make_plan(*plan) {
                 Ok(p) => p,
