@@ -1,7 +1,8 @@
 //! Warm Task 2 replans for profiling; prints medians of time, stages and counts.
 //!
 //! `replan_profile N [coarse_stride warm_neighbours neighbours_dense neighbours_coarse]`;
-//! `INTO=1` replans into one plan (`Planner::plan_into`), `TAIL=1` prints every replan.
+//! `INTO=1` replans into one plan (`Planner::plan_into`), `TAIL=1` prints every replan,
+//! `TASK1=1` replans around Task 1.
 //! Instruction counts of the replans alone (learning and the request set excluded):
 //! `valgrind --tool=callgrind --toggle-collect='*replay*' target/release/examples/replan_profile 100`.
 use safegait::apps::bench::{self, Summary};
@@ -33,7 +34,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &LearnConfig::default(),
         &Formulation::safegait(),
     )?;
-    let requests = bench::replan_requests(&robot, &skill, Task::Task2, n, 1);
+    // `TASK1=1`: replans around Task 1 instead of Task 2.
+    let task = if std::env::var_os("TASK1").is_some() {
+        Task::Task1
+    } else {
+        Task::Task2
+    };
+    let requests = bench::replan_requests(&robot, &skill, task, n, 1);
     let mut planner = std::sync::Arc::new(skill).planner_with(settings);
     // `REPEAT=k` replays the requests k times (for time profilers, which cannot leave out
     // the cold plans that make the requests).
