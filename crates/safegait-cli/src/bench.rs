@@ -80,22 +80,47 @@ fn print_series(b: &ReplanBench) {
 pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
+    // The bar counts replans (4 series), then one step each for learning, the
+    // straightforward comparison and the scaling study, weighted by their usual share.
+    let extra = args.replans.max(1) / 2;
+    let total = 4 * args.replans + 3 * extra;
+    let bar = crate::progress::Bar::new("bench: learning", total);
     let (learn, skill) = bench::bench_learn(&robot, &demos, &LearnConfig::default(), args.learns)?;
     let skill = std::sync::Arc::new(skill);
+    let mut done = extra;
+    bar.set(done, total);
     let mut series = Vec::new();
     for task in [Task::Task1, Task::Task2] {
         let requests = bench::replan_requests(&robot, &skill, task, args.replans, 1);
         for warm in [true, false] {
-            series.push(bench::bench_replans(&skill, task, &requests, warm));
+            bar.label(&format!(
+                "bench: {} {}",
+                task.name(),
+                if warm { "warm" } else { "cold" }
+            ));
+            series.push(bench::bench_replans_with_progress(
+                &skill,
+                task,
+                &requests,
+                warm,
+                &mut |k, _| bar.set(done + k, total),
+            ));
+            done += requests.len();
         }
     }
+    bar.label("bench: straightforward");
+    bar.set(done, total);
     let sf_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.straightforward, 3);
     let straight = bench::bench_straightforward(&skill, &sf_requests);
+    done += extra;
+    bar.label("bench: scaling");
+    bar.set(done, total);
     let scaling = if args.no_scaling {
         Vec::new()
     } else {
         bench::bench_scaling(&robot, (args.replans / 5).max(20), args.learns.min(5))?
     };
+    drop(bar);
     let grid: Vec<&bench::ScalingPoint> =
         scaling.iter().filter(|p| p.demonstrations == 4).collect();
     let demo: Vec<&bench::ScalingPoint> = scaling

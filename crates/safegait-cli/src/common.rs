@@ -131,3 +131,26 @@ pub fn override_flags(mut e: safegait::InputError) -> safegait::InputError {
     }
     e
 }
+
+/// The files of `out` (and `index.html`, written last) with what each holds, from `known`
+/// (`(name, description)`); unknown names get an empty description.
+pub fn describe(
+    out: &safegait::apps::output::OutputSet,
+    known: &[(&str, &str)],
+) -> Vec<(String, String)> {
+    let mut names: Vec<String> = out.names().iter().map(|s| s.to_string()).collect();
+    if !names.iter().any(|n| n == "index.html") {
+        names.push("index.html".into());
+    }
+    names
+        .into_iter()
+        .map(|n| {
+            let d = known
+                .iter()
+                .find(|(k, _)| *k == n)
+                .map(|(_, d)| d.to_string())
+                .unwrap_or_default();
+            (n, d)
+        })
+        .collect()
+}

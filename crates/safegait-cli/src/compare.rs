@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use clap::Args;
 use safegait::Task;
-use safegait::apps::compare::{CompareConfig, compare};
-use safegait::apps::compare_walks::compare_walks;
+use safegait::apps::compare::{CompareConfig, compare_with_progress};
+use safegait::apps::compare_walks::compare_walks_recorded;
 use safegait::apps::compare_walks::{WALK_METHODS, WALK_SCENARIOS};
 use safegait::apps::output::OutputSet;
 use safegait::baselines::mpc::RowStrategy;
@@ -32,8 +32,10 @@ pub struct CompareArgs {
     /// (lc_kmp, vanilla_lmpc, lmpc_safe, nmpc_sqp, lqr_dcm) and the paper's claims.
     #[arg(long)]
     pub json: bool,
-    /// Write compare.md, compare.json, trajectories.csv and the figures
-    /// (fig10_com.svg, fig11_dcm.svg) here.
+    /// Write compare.md, compare.json, compare.csv (every method's trajectory in long
+    /// format), trajectories.csv, the figures (fig10_com.svg, fig11_dcm.svg) and index.html
+    /// here; with --walk: compare_walk.md, compare_walk.json, walk_trajectories.csv,
+    /// fig16_com.svg and index.html.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Timed runs per method (median and min-max are reported; at least 20).
@@ -77,7 +79,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<u8> {
         runs: args.runs,
         row_strategy,
     };
-    let cmp = compare(task, &config).context("running the comparison")?;
+    let cmp = {
+        let bar = crate::progress::Bar::new(&format!("compare {}", task.name()), args.runs + 1);
+        let mut cb = bar.callback();
+        compare_with_progress(task, &config, &mut cb).context("running the comparison")?
+    };
     let json = cmp.json();
     let markdown = cmp.markdown();
     if args.json {
@@ -87,12 +93,33 @@ pub fn run(args: CompareArgs) -> anyhow::Result<u8> {
     }
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
-        out.add("compare.md", markdown);
+        out.add("compare.md", markdown.clone());
         out.add("compare.json", serde_json::to_string_pretty(&json)? + "\n");
+        out.add("compare.csv", cmp.long_csv());
         out.add("trajectories.csv", cmp.trajectories_csv());
-        for (name, svg) in cmp.plots()? {
-            out.add(name, svg);
+        let figures = cmp.plots()?;
+        for (name, svg) in &figures {
+            out.add(name.clone(), svg.clone());
         }
+        let files = crate::common::describe(&out, &FILES);
+        let inputs = vec![
+            (
+                "command".to_string(),
+                std::env::args().collect::<Vec<_>>().join(" "),
+            ),
+            ("task".into(), task.name().to_string()),
+            ("robot".into(), "walker2 (the paper's)".into()),
+            ("timed runs per method".into(), args.runs.to_string()),
+            ("MPC rows".into(), args.rows.clone()),
+        ];
+        let page = safegait::apps::pages::markdown_page(
+            &format!("safegait compare — {}", task.name()),
+            inputs,
+            &markdown,
+            &figures,
+            files,
+        );
+        out.add("index.html", page);
         crate::common::write_outputs(&out, dir, args.json)?;
     }
     Ok(0)
@@ -104,8 +131,18 @@ fn run_walk(args: &CompareArgs) -> anyhow::Result<u8> {
         .iter()
         .map(|name| Scenario::resolve(name, &Overrides::default()))
         .collect::<Result<Vec<_>, _>>()?;
-    let cmp = compare_walks(&scenarios, &WALK_METHODS, Mode::ClosedLoop)
-        .context("running the walking comparison")?;
+    let cmp = {
+        let bar = crate::progress::Bar::new("compare --walk", scenarios.len() * WALK_METHODS.len());
+        let mut cb = bar.callback();
+        compare_walks_recorded(
+            &scenarios,
+            &WALK_METHODS,
+            Mode::ClosedLoop,
+            args.out.is_some(),
+            &mut cb,
+        )
+        .context("running the walking comparison")?
+    };
     let json = cmp.json();
     let markdown = cmp.markdown();
     if args.json {
@@ -115,12 +152,65 @@ fn run_walk(args: &CompareArgs) -> anyhow::Result<u8> {
     }
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
-        out.add("compare_walk.md", markdown);
+        out.add("compare_walk.md", markdown.clone());
         out.add(
             "compare_walk.json",
             serde_json::to_string_pretty(&json)? + "\n",
         );
+        out.add("walk_trajectories.csv", cmp.trajectories_csv());
+        let figures = vec![("fig16_com.svg".to_string(), cmp.fig16()?)];
+        for (name, svg) in &figures {
+            out.add(name.clone(), svg.clone());
+        }
+        let files = crate::common::describe(&out, &FILES);
+        let inputs = vec![
+            (
+                "command".to_string(),
+                std::env::args().collect::<Vec<_>>().join(" "),
+            ),
+            ("scenarios".into(), WALK_SCENARIOS.join(", ")),
+            ("methods".into(), WALK_METHODS.map(|m| m.label()).join(", ")),
+            ("mode".into(), "closed loop".into()),
+        ];
+        let page = safegait::apps::pages::markdown_page(
+            "safegait compare --walk — the brake and robust tasks (Section VII-E2)",
+            inputs,
+            &markdown,
+            &figures,
+            files,
+        );
+        out.add("index.html", page);
         crate::common::write_outputs(&out, dir, args.json)?;
     }
     Ok(0)
 }
+
+/// What each file of `compare --out` (and `compare --walk --out`) holds (docs/outputs.md).
+const FILES: [(&str, &str); 11] = [
+    ("compare.md", "the tables (as printed)"),
+    ("compare.json", "the measurements (as --json)"),
+    (
+        "compare.csv",
+        "every method's trajectory in long format: CoM state, DCM, CoP, phase, DCM and support bounds",
+    ),
+    (
+        "trajectories.csv",
+        "CoM and DCM of every method, one column per method and quantity",
+    ),
+    ("fig10_com.svg", "CoM of every method (cf. Fig. 10)"),
+    (
+        "fig11_dcm.svg",
+        "DCM at the second step of every method (cf. Fig. 11)",
+    ),
+    ("compare_walk.md", "the tables (as printed)"),
+    ("compare_walk.json", "the measurements (as --json)"),
+    (
+        "walk_trajectories.csv",
+        "every tick of every walk in long format",
+    ),
+    (
+        "fig16_com.svg",
+        "simulated CoM of every method (cf. Fig. 16)",
+    ),
+    ("index.html", "this page"),
+];

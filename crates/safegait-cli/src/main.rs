@@ -21,6 +21,7 @@ mod compare;
 mod demos;
 mod levers;
 mod plan;
+mod progress;
 mod push_sweep;
 mod walk;
 
@@ -54,6 +55,9 @@ Units: metres, seconds, radians; world frame x forward, y left, z up.\n\
 Exit codes: 0 success, 2 bad input / impossible or infeasible request, 3 plan violates a safety constraint."
 )]
 struct Cli {
+    /// No progress bars on stderr (they are also hidden when stderr is not a terminal).
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -69,7 +73,8 @@ enum Command {
     /// Compare LC-KMP with the baselines of the paper (vanilla LMPC, LMPC with 3-D
     /// capturability, NMPC by SQP, time-varying-DCM LQR) on task1 or task2.
     Compare(compare::CompareArgs),
-    /// Generate demonstrations by ZMP preview control (regenerates data/walker2).
+    /// Generate demonstrations by ZMP preview control (regenerates data/walker2), or
+    /// `demos import LOG --out DIR`: cut a continuous walking log into demonstrations.
     Demos(demos::DemosArgs),
     /// Latency of learning and replanning per stage, warm and cold, and how it scales.
     Bench(bench::BenchArgs),
@@ -80,6 +85,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    progress::set_quiet(cli.quiet);
     let result = match cli.command {
         Command::Plan(args) => plan::run(args),
         Command::Walk(args) => walk::run(args),

@@ -2,9 +2,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::Args;
-use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, reference_csv};
+use safegait::apps::output::{OutputSet, footholds_csv, plan_csv, reference_csv, support_csv};
 use safegait::baselines::Method;
 use safegait::plan::{Plan, PlanError, PlanRequest};
 use safegait::{Footholds, Task};
@@ -24,7 +23,13 @@ pub struct PlanArgs {
     pub footholds: Option<PathBuf>,
     #[command(flatten)]
     pub skill: SkillArgs,
-    /// Write plan.csv, reference.csv, footholds.csv, report.json and SVG plots here.
+    /// Start from this CoM state instead of the first desired point: a TOML or JSON file
+    /// with c = [x, y, z] (m), and optionally dc (m/s) and ddc (m/s^2) (default 0), world
+    /// frame (docs/outputs.md, "State files").
+    #[arg(long, value_name = "FILE")]
+    pub state: Option<PathBuf>,
+    /// Write plan.csv, support.csv, reference.csv, footholds.csv, report.json, SVG plots
+    /// and index.html (one page with everything) here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print one JSON object with the measurements on stdout (nothing else on stdout).
@@ -72,14 +77,30 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
             None => e,
         });
     }
+    let state = match &args.state {
+        Some(path) => Some(safegait::model::state::read_state_file(path)?),
+        None => None,
+    };
     let skill = args.skill.learn()?;
-    let request = PlanRequest::new(footholds);
+    let mut request = PlanRequest::new(footholds);
+    if let Some(st) = state {
+        request = request.with_state(st);
+    }
     let (plan, unsafe_plan) = match skill.plan(&request) {
         Ok(p) => (p, false),
         Err(PlanError::Unsafe { plan, .. }) => (*plan, true),
-        Err(e) => return Err(anyhow::Error::new(safegait::Error::Plan(e))).context("planning"),
+        Err(e) => {
+            let e = anyhow::Error::new(safegait::Error::Plan(e)).context("planning");
+            return Err(match &args.state {
+                Some(p) => e.context(format!("from the state in {}", p.display())),
+                None => e,
+            });
+        }
     };
-    let report_json = json_report(&plan, task, &robot.name);
+    let mut report_json = json_report(&plan, task, &robot.name);
+    if let Some(obj) = report_json.as_object_mut() {
+        obj.insert("initial_state".into(), initial_state_json(&plan, &args));
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report_json)?);
     } else {
@@ -100,20 +121,135 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
         out.add("plan.csv", plan_csv(&plan));
+        out.add("support.csv", support_csv(&plan));
         out.add("reference.csv", reference_csv(&skill, &plan));
         out.add("footholds.csv", footholds_csv(&plan));
         out.add(
             "report.json",
             serde_json::to_string_pretty(&report_json)? + "\n",
         );
-        if !args.no_plots {
-            for (name, svg) in safegait::apps::report::plan_plots(&skill, &plan)? {
-                out.add(name, svg);
-            }
+        let figures = if args.no_plots {
+            Vec::new()
+        } else {
+            safegait::apps::report::plan_plots(&skill, &plan)?
+        };
+        for (name, svg) in &figures {
+            out.add(name.clone(), svg.clone());
         }
+        let files = crate::common::describe(&out, &FILES);
+        let page = safegait::apps::pages::plan_page(
+            &plan,
+            task,
+            page_inputs(&args, task, &robot.name, &plan),
+            &figures,
+            files,
+        );
+        out.add("index.html", page);
         crate::common::write_outputs(&out, dir, args.json)?;
     }
     Ok(0)
+}
+
+/// What each file of `plan --out` holds (docs/outputs.md).
+const FILES: [(&str, &str); 11] = [
+    (
+        "plan.csv",
+        "the plan on the 1 ms grid: CoM state, true DCM, CoP, phase, DCM bounds, omega and its bounds, support id",
+    ),
+    (
+        "support.csv",
+        "the vertices of the support polygon of each phase (support_id of plan.csv)",
+    ),
+    (
+        "reference.csv",
+        "the GMR reference (mean and covariance) in the world frame",
+    ),
+    ("footholds.csv", "the three footholds"),
+    ("report.json", "the measurements (as --json)"),
+    ("demos.svg", "demonstrations and GMM (cf. Fig. 7)"),
+    (
+        "com.svg",
+        "CoM with the GMR reference and the desired points (cf. Fig. 8)",
+    ),
+    ("dcm.svg", "DCM inside the capture regions (cf. Fig. 9)"),
+    (
+        "cop.svg",
+        "implied CoP inside the support, top view, CoP margin",
+    ),
+    ("summary.svg", "the main panels on one page"),
+    ("index.html", "this page"),
+];
+
+/// The state the plan starts from (world frame) and where it came from.
+fn initial_state_json(plan: &Plan, args: &PlanArgs) -> serde_json::Value {
+    let e = plan
+        .samples
+        .first()
+        .copied()
+        .unwrap_or_else(safegait::model::Eta::zeros);
+    json!({
+        "source": match &args.state {
+            Some(p) => format!("state file {}", p.display()),
+            None => "the first desired point (t = 0)".to_string(),
+        },
+        "c": [e[0], e[1], e[2]],
+        "dc": [e[3], e[4], e[5]],
+        "ddc": [e[6], e[7], e[8]],
+    })
+}
+
+/// The inputs and settings shown on the page.
+fn page_inputs(
+    args: &PlanArgs,
+    task: Option<Task>,
+    robot: &str,
+    plan: &Plan,
+) -> Vec<(String, String)> {
+    let e = plan
+        .samples
+        .first()
+        .copied()
+        .unwrap_or_else(safegait::model::Eta::zeros);
+    let v = |a: usize| format!("[{:.4}, {:.4}, {:.4}]", e[a], e[a + 1], e[a + 2]);
+    vec![
+        (
+            "command".into(),
+            std::env::args().collect::<Vec<_>>().join(" "),
+        ),
+        (
+            "task".into(),
+            match (task, &args.footholds) {
+                (Some(t), _) => t.name().to_string(),
+                (None, Some(p)) => format!("footholds file {}", p.display()),
+                (None, None) => "—".into(),
+            },
+        ),
+        ("robot".into(), robot.to_string()),
+        (
+            "demonstrations".into(),
+            args.skill
+                .demos
+                .as_ref()
+                .map(|d| d.display().to_string())
+                .unwrap_or_else(|| "built-in Walker2 set".into()),
+        ),
+        ("formulation".into(), plan.report.formulation.clone()),
+        ("GMM components".into(), args.skill.components.to_string()),
+        (
+            "initial state".into(),
+            match &args.state {
+                Some(p) => format!("state file {}", p.display()),
+                None => "the first desired point (t = 0)".into(),
+            },
+        ),
+        ("c(0) (m)".into(), v(0)),
+        ("dc(0) (m/s)".into(), v(3)),
+        ("ddc(0) (m/s^2)".into(), v(6)),
+        (
+            "support foot".into(),
+            plan.footholds.support.name().to_string(),
+        ),
+    ]
 }
 
 fn json_report(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Value {

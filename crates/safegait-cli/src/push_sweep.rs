@@ -2,7 +2,7 @@
 //! largest impulse the walk survives (no fall, and it still stops), by bisection, in closed
 //! loop and in open loop.
 
-use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::Args;
@@ -36,42 +36,16 @@ pub struct PushSweepArgs {
     /// Largest impulse tried (N s).
     #[arg(long, default_value_t = 500.0, value_name = "NS")]
     pub max_impulse: f64,
-    /// No progress bar on stderr.
-    #[arg(long)]
-    pub quiet: bool,
+    /// Write trials.csv (every bisection run), thresholds.csv, thresholds.svg (the
+    /// thresholds by direction), push_sweep.json and index.html here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Replace the scenario's robot.
     #[arg(long, value_name = "NAME|FILE")]
     pub robot: Option<String>,
     /// Replace the scenario's formulation (safegait or paper).
     #[arg(long, value_name = "NAME")]
     pub formulation: Option<String>,
-}
-
-/// A text progress bar on stderr (only when stderr is a terminal, unless forced).
-struct Progress {
-    done: usize,
-    total: usize,
-    label: String,
-    enabled: bool,
-}
-
-impl Progress {
-    fn draw(&self) {
-        if !self.enabled {
-            return;
-        }
-        let width = 30;
-        let filled = (self.done * width / self.total.max(1)).min(width);
-        eprint!(
-            "\r[{}{}] {:>3}/{} {:<40}",
-            "=".repeat(filled),
-            " ".repeat(width - filled),
-            self.done,
-            self.total,
-            self.label
-        );
-        let _ = std::io::stderr().flush();
-    }
 }
 
 fn bad(field: &str, msg: String) -> anyhow::Error {
@@ -139,31 +113,29 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
     let bank = GeneratorSet::lc_kmp(&scenario).context("learning the skill")?;
     let modes = [Mode::ClosedLoop, Mode::OpenLoop];
     // Rough total for the bar: zero, ~6 doublings and ~7 halvings per sweep.
-    let mut progress = Progress {
-        done: 0,
-        total: directions.len() * modes.len() * 14,
-        label: String::new(),
-        enabled: !args.quiet && std::io::stderr().is_terminal(),
-    };
+    let per = 14;
+    let bar = crate::progress::Bar::new("push sweep", directions.len() * modes.len() * per);
+    let mut total = directions.len() * modes.len() * per;
     let mut results: Vec<(PushDirection, Mode, DirectionSweep)> = Vec::new();
     for (i, &d) in directions.iter().enumerate() {
         for (j, &mode) in modes.iter().enumerate() {
-            progress.label = format!("{} push, {}", d.name(), mode.name().replace('_', " "));
-            progress.draw();
+            bar.label(&format!(
+                "{} push, {}",
+                d.name(),
+                mode.name().replace('_', " ")
+            ));
+            let base = (i * modes.len() + j) * per;
+            let mut n = 0;
             let r = sweep_direction(&scenario, &bank, mode, d, &settings, &mut |_t| {
-                progress.done += 1;
-                progress.draw();
+                n += 1;
+                total = total.max(base + n + 1);
+                bar.set(base + n.min(per), total);
             })?;
-            progress.done = progress.done.max((i * modes.len() + j + 1) * 14);
-            progress.total = progress.total.max(progress.done);
+            bar.set(base + per, total);
             results.push((d, mode, r));
         }
     }
-    if progress.enabled {
-        progress.label = "done".into();
-        progress.draw();
-        eprintln!();
-    }
+    drop(bar);
     let mut dirs = serde_json::Map::new();
     for &d in &directions {
         let get = |m: Mode| {
@@ -227,5 +199,127 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             );
         }
     }
+    if let Some(dir) = &args.out {
+        write_out(
+            dir,
+            &args,
+            &scenario,
+            mass,
+            time,
+            &directions,
+            &results,
+            &report,
+        )?;
+    }
     Ok(0)
+}
+
+/// The files of `push-sweep --out`.
+#[allow(clippy::too_many_arguments)]
+fn write_out(
+    dir: &std::path::Path,
+    args: &PushSweepArgs,
+    scenario: &Scenario,
+    mass: f64,
+    time: f64,
+    directions: &[PushDirection],
+    results: &[(PushDirection, Mode, DirectionSweep)],
+    report: &serde_json::Value,
+) -> anyhow::Result<()> {
+    use safegait::apps::output::OutputSet;
+    use safegait::apps::push_sweep::{thresholds_csv, thresholds_figure, trials_csv};
+    let rows: Vec<(String, String, &DirectionSweep)> = results
+        .iter()
+        .map(|(d, m, r)| (d.name().to_string(), m.name().to_string(), r))
+        .collect();
+    let mut out = OutputSet::new();
+    out.add("trials.csv", trials_csv(&rows, mass));
+    out.add("thresholds.csv", thresholds_csv(&rows, mass));
+    let svg = thresholds_figure(&rows, mass, &scenario.name, time)?;
+    out.add("thresholds.svg", svg.clone());
+    out.add(
+        "push_sweep.json",
+        serde_json::to_string_pretty(report)? + "\n",
+    );
+    let files = crate::common::describe(
+        &out,
+        &[
+            (
+                "trials.csv",
+                "every bisection run: direction, mode, trial, impulse, outcome",
+            ),
+            (
+                "thresholds.csv",
+                "the largest push survived and the smallest that failed, per direction and mode",
+            ),
+            ("thresholds.svg", "the thresholds by direction"),
+            ("push_sweep.json", "the measurements (as --json)"),
+            ("index.html", "this page"),
+        ],
+    );
+    let inputs = vec![
+        (
+            "command".to_string(),
+            std::env::args().collect::<Vec<_>>().join(" "),
+        ),
+        (
+            "scenario".into(),
+            format!("{} ({})", scenario.name, scenario.path.display()),
+        ),
+        ("robot".into(), scenario.robot.name.clone()),
+        ("mass".into(), format!("{mass} kg")),
+        ("push time".into(), format!("{time:.3} s")),
+        (
+            "directions".into(),
+            directions
+                .iter()
+                .map(|d| d.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+        ),
+        ("bracket".into(), format!("{} N s", args.tolerance)),
+        (
+            "largest impulse tried".into(),
+            format!("{} N s", args.max_impulse),
+        ),
+        (
+            "criterion".into(),
+            "survived = did not fall and stopped on one foot".into(),
+        ),
+    ];
+    let table: Vec<Vec<String>> = rows
+        .iter()
+        .map(|(d, m, r)| {
+            vec![
+                d.clone(),
+                m.replace('_', " "),
+                format!("{:.2}", r.largest_survived_ns),
+                format!("{:.3}", r.largest_survived_ns / mass),
+                r.smallest_failed_ns
+                    .map(|v| format!("{v:.2}"))
+                    .unwrap_or_else(|| "—".into()),
+                r.trials.len().to_string(),
+            ]
+        })
+        .collect();
+    let page = safegait::apps::pages::table_page(
+        &format!("safegait push-sweep — {}", scenario.name),
+        inputs,
+        vec![(
+            "Thresholds".to_string(),
+            vec![
+                "direction".into(),
+                "mode".into(),
+                "largest survived (N s)".into(),
+                "as Δv (m/s)".into(),
+                "smallest failed (N s)".into(),
+                "trials".into(),
+            ],
+            table,
+        )],
+        &[("thresholds.svg".to_string(), svg)],
+        files,
+    );
+    out.add("index.html", page);
+    crate::common::write_outputs(&out, dir, args.json)
 }

@@ -9,7 +9,7 @@ use safegait::apps::output::OutputSet;
 use safegait::apps::report::walk_plots::walk_plots;
 use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv};
 use safegait::baselines::Method;
-use safegait::walk::{Mode, Overrides, Scenario, WalkResult, walk, walk_with};
+use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario, WalkResult, Walker};
 
 use crate::EXIT_UNSAFE;
 
@@ -19,7 +19,8 @@ pub struct WalkArgs {
     /// coman-push) or a scenario TOML file (see docs/scenarios.md). Default: stairs.
     #[arg(value_name = "SCENARIO", default_value = "stairs")]
     pub scenario: String,
-    /// Write trajectory.csv, footsteps.csv, plans.csv, walk.json and SVG plots here.
+    /// Write trajectory.csv, footsteps.csv, plans.csv, walk.json, SVG plots and index.html
+    /// (one page with everything) here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print one JSON object with the measurements on stdout (nothing else on stdout).
@@ -149,6 +150,62 @@ fn print_summary(scenario: &Scenario, r: &WalkResult) {
     }
 }
 
+/// What each file of `walk --out` holds (docs/outputs.md).
+const FILES: [(&str, &str); 9] = [
+    (
+        "trajectory.csv",
+        "every 1 ms tick: simulated and planned CoM, DCM and its bounds, CoP, omega, feet and contacts",
+    ),
+    (
+        "footsteps.csv",
+        "every foothold of the scenario, its timing and whether the walk reached it",
+    ),
+    (
+        "plans.csv",
+        "one row per executed plan with its measurements",
+    ),
+    ("walk.json", "the measurements (as --json)"),
+    ("walk_com.svg", "CoM against time (cf. Figs. 13, 16)"),
+    (
+        "walk_dcm.svg",
+        "DCM inside the capture region of the active plan",
+    ),
+    ("walk_top.svg", "top view"),
+    ("walk_side.svg", "side view"),
+    ("index.html", "this page"),
+];
+
+/// Walks longer than this (simulated seconds) show a progress bar.
+const LONG_WALK_S: f64 = 4.0;
+
+/// The walk, tick by tick, with a progress bar (in simulated time) for long walks.
+fn run_walk(
+    scenario: &Scenario,
+    generators: &GeneratorSet,
+    mode: Mode,
+    record: bool,
+) -> anyhow::Result<WalkResult> {
+    let starts = scenario.cycle_starts();
+    let last_t = scenario
+        .footholds
+        .last()
+        .map(|f| f.timing.step_time_s)
+        .unwrap_or(0.0);
+    let expected = starts.last().copied().unwrap_or(0.0) + 2.0 * last_t + 0.5;
+    let mut walker = Walker::new(scenario, generators, mode, record)?;
+    if expected > LONG_WALK_S && crate::progress::enabled() {
+        let ms = (expected * 1e3).round() as usize;
+        let bar = crate::progress::Bar::new(&format!("walk {}", scenario.name), ms);
+        while !walker.finished() {
+            let t = walker.time_s() + 0.05;
+            walker.run_until(t);
+            let done = (walker.time_s() * 1e3).round() as usize;
+            bar.set(done.min(ms), ms.max(done));
+        }
+    }
+    Ok(walker.finish())
+}
+
 pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
     let overrides = Overrides {
         robot: args.robot.clone(),
@@ -166,13 +223,11 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
     } else {
         Mode::ClosedLoop
     };
-    let result = match method {
-        Method::LcKmp => walk(&scenario, mode, args.out.is_some())?,
-        m => {
-            let generators = walking_generators(m, &scenario)?;
-            walk_with(&scenario, &generators, mode, args.out.is_some())?
-        }
+    let generators = match method {
+        Method::LcKmp => GeneratorSet::lc_kmp(&scenario)?,
+        m => walking_generators(m, &scenario)?,
     };
+    let result = run_walk(&scenario, &generators, mode, args.out.is_some())?;
     let report = json_report(&scenario, &result);
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
@@ -185,11 +240,27 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         out.add("footsteps.csv", footsteps_csv(&scenario, &result));
         out.add("plans.csv", plans_csv(&result));
         out.add("walk.json", serde_json::to_string_pretty(&report)? + "\n");
-        if !args.no_plots {
-            for (name, svg) in walk_plots(&scenario, &result)? {
-                out.add(name, svg);
-            }
+        let figures = if args.no_plots {
+            Vec::new()
+        } else {
+            walk_plots(&scenario, &result)?
+        };
+        for (name, svg) in &figures {
+            out.add(name.clone(), svg.clone());
         }
+        let files = crate::common::describe(&out, &FILES);
+        let inputs = vec![
+            (
+                "command".to_string(),
+                std::env::args().collect::<Vec<_>>().join(" "),
+            ),
+            (
+                "scenario file".to_string(),
+                scenario.path.display().to_string(),
+            ),
+        ];
+        let page = safegait::apps::pages::walk_page(&scenario, &result, inputs, &figures, files);
+        out.add("index.html", page);
         crate::common::write_outputs(&out, dir, args.json)?;
     }
     let s = &result.summary;

@@ -170,6 +170,17 @@ pub fn bench_replans(
     requests: &[PlanRequest],
     warm: bool,
 ) -> ReplanBench {
+    bench_replans_with_progress(skill, task, requests, warm, &mut |_, _| {})
+}
+
+/// [`bench_replans`], calling `progress(done, total)` after every request.
+pub fn bench_replans_with_progress(
+    skill: &Arc<Skill>,
+    task: Task,
+    requests: &[PlanRequest],
+    warm: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> ReplanBench {
     let mut planner = skill.planner();
     planner.set_warm_start(warm);
     let mut total = Vec::with_capacity(requests.len());
@@ -179,7 +190,10 @@ pub fn bench_replans(
     let mut iters = Vec::new();
     let mut evals = Vec::new();
     let mut failures = 0;
-    for req in requests {
+    for (k, req) in requests.iter().enumerate() {
+        if k > 0 {
+            progress(k, requests.len());
+        }
         if !warm {
             planner.forget();
         }
@@ -203,6 +217,7 @@ pub fn bench_replans(
             Err(_) => failures += 1,
         }
     }
+    progress(requests.len(), requests.len());
     let tenth = (total.len() / 10).max(1);
     ReplanBench {
         task: task.name().into(),

@@ -184,6 +184,24 @@ pub struct WalkComparison {
     pub mode: Mode,
     /// One table per scenario.
     pub scenarios: Vec<ScenarioWalks>,
+    /// Every tick of every walk, when recorded ([`compare_walks_recorded`]).
+    #[serde(skip)]
+    pub walks: Vec<RecordedWalk>,
+}
+
+/// The ticks of one method's walk of one scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedWalk {
+    /// Scenario name.
+    pub scenario: String,
+    /// The method.
+    pub method: Method,
+    /// Every tick of the walk (1 kHz).
+    pub samples: Vec<crate::walk::Sample>,
+    /// Push times (s).
+    pub pushes: Vec<f64>,
+    /// Brake time (s).
+    pub brake_s: Option<f64>,
 }
 
 /// Walk `scenario` with `method` in `mode` (skills learned / baselines built here).
@@ -223,13 +241,41 @@ pub fn compare_walks(
     methods: &[Method],
     mode: Mode,
 ) -> Result<WalkComparison, WalkCompareError> {
+    compare_walks_recorded(scenarios, methods, mode, false, &mut |_, _| {})
+}
+
+/// [`compare_walks`], keeping every tick of every walk when `record` (for
+/// `compare --walk --out`: the trajectories and the Fig. 16-like figure), and calling
+/// `progress(done, total)` after every walk (and its push sweep).
+pub fn compare_walks_recorded(
+    scenarios: &[Scenario],
+    methods: &[Method],
+    mode: Mode,
+    record: bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<WalkComparison, WalkCompareError> {
     let mut out = Vec::with_capacity(scenarios.len());
+    let mut walks = Vec::new();
+    let total = scenarios.len() * methods.len();
+    let mut done = 0;
+    progress(0, total);
     for scenario in scenarios {
         let mut rows = Vec::with_capacity(methods.len());
         for &method in methods {
             let generator = walking_generators(method, scenario)?;
-            let mut row = match crate::walk::walk_with(scenario, &generator, mode, false) {
-                Ok(r) => WalkRow::from_summary(method, &r.summary),
+            let mut row = match crate::walk::walk_with(scenario, &generator, mode, record) {
+                Ok(r) => {
+                    if record {
+                        walks.push(RecordedWalk {
+                            scenario: scenario.name.clone(),
+                            method,
+                            pushes: r.summary.pushes.iter().map(|p| p.time_s).collect(),
+                            brake_s: r.summary.brake_time_s,
+                            samples: r.samples,
+                        });
+                    }
+                    WalkRow::from_summary(method, &r.summary)
+                }
                 Err(WalkError::FirstPlan(e)) => WalkRow::no_walk(method, e.to_string()),
                 Err(e) => return Err(e.into()),
             };
@@ -248,6 +294,8 @@ pub fn compare_walks(
                 row.smallest_push_failed_ns = sweep.smallest_failed_ns;
             }
             rows.push(row);
+            done += 1;
+            progress(done, total);
         }
         out.push(ScenarioWalks {
             scenario: scenario.name.clone(),
@@ -258,6 +306,7 @@ pub fn compare_walks(
     Ok(WalkComparison {
         mode,
         scenarios: out,
+        walks,
     })
 }
 
@@ -351,5 +400,110 @@ impl WalkComparison {
             "methods": WALK_METHODS.map(|m| m.key()),
             "scenarios": scenarios,
         })
+    }
+}
+
+impl WalkComparison {
+    /// `walk_trajectories.csv`: every tick of every recorded walk in long format: the
+    /// scenario, the method key, t, the phase, the simulated CoM state, the simulated and
+    /// planned DCM, the plan's DCM bounds and the applied CoP (world frame).
+    pub fn trajectories_csv(&self) -> String {
+        use crate::util::table::{Cell, CsvText, ETA_UNITS, f, s};
+        let mut cols: Vec<(&str, &str)> = vec![
+            ("scenario", "-"),
+            ("method", "-"),
+            ("t", "s"),
+            ("phase", "-"),
+        ];
+        cols.extend(ETA_UNITS);
+        cols.extend([
+            ("dcm_x", "m"),
+            ("dcm_y", "m"),
+            ("dcm_ref_x", "m"),
+            ("dcm_ref_y", "m"),
+            ("dcm_x_lo", "m"),
+            ("dcm_x_hi", "m"),
+            ("dcm_y_lo", "m"),
+            ("dcm_y_hi", "m"),
+            ("cop_x", "m"),
+            ("cop_y", "m"),
+        ]);
+        let mut out = CsvText::new(&cols);
+        let mut row: Vec<Cell> = Vec::with_capacity(cols.len());
+        for w in &self.walks {
+            for x in &w.samples {
+                row.clear();
+                row.push(s(w.scenario.clone()));
+                row.push(s(w.method.key()));
+                row.push(f(x.t, 3));
+                row.push(s(x.phase));
+                row.extend(x.eta.iter().map(|v| f(*v, 6)));
+                row.extend(
+                    x.dcm
+                        .iter()
+                        .chain(&x.dcm_ref)
+                        .chain(x.dcm_bounds.iter().flatten())
+                        .chain(&x.cop)
+                        .map(|v| f(*v, 6)),
+                );
+                out.row(&row);
+            }
+        }
+        out.finish()
+    }
+
+    /// A figure like the paper's Fig. 16: the simulated CoM x, y, z of every method against
+    /// time, one row per scenario, pushes and the brake marked (needs recorded walks).
+    pub fn fig16(&self) -> Result<String, crate::error::Error> {
+        use crate::apps::report::figure::{Dash, Figure, Panel, Stroke};
+        use crate::apps::report::style::{self, opaque};
+        let mut fig = Figure::new(
+            "Simulated CoM trajectories of the walking comparison — cf. Fig. 16",
+            1500,
+            (380 * self.scenarios.len().max(1) + 140) as u32,
+        );
+        fig.subtitle(format!(
+            "{} · world frame · one line per method every 10 ms; black lines: push (solid), brake (dashed)",
+            self.mode.name().replace('_', " ")
+        ));
+        for sc in &self.scenarios {
+            let mut panels = Vec::new();
+            for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+                let mut p = Panel::new(
+                    format!("{}: CoM {axis}", sc.scenario),
+                    "t (s)",
+                    format!("c_{axis} (m)"),
+                );
+                let mut marked = false;
+                for w in self.walks.iter().filter(|w| w.scenario == sc.scenario) {
+                    if !marked {
+                        marked = true;
+                        for &t in &w.pushes {
+                            p.vline("push", t, style::push_line());
+                        }
+                        if let Some(t) = w.brake_s {
+                            p.vline("brake", t, style::push_line().with_dash(Dash::Dashed));
+                        }
+                    }
+                    let width = if w.method == Method::LcKmp { 3 } else { 2 };
+                    p.line(
+                        w.method.label(),
+                        w.samples
+                            .iter()
+                            .step_by(10)
+                            .map(|x| (x.t, x.eta[a]))
+                            .collect(),
+                        Stroke::new(
+                            opaque(crate::apps::compare::method_color(w.method)),
+                            width,
+                            Dash::Solid,
+                        ),
+                    );
+                }
+                panels.push(p);
+            }
+            fig.row(1.0, panels);
+        }
+        fig.render()
     }
 }

@@ -5,8 +5,11 @@
 pub mod bench;
 pub mod compare;
 pub mod compare_walks;
+pub mod html;
 pub mod output;
+pub mod pages;
 pub mod paper;
+pub mod push_sweep;
 #[cfg(feature = "plots")]
 pub mod report;
 pub mod straightforward;

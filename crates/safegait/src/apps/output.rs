@@ -1,62 +1,133 @@
-//! Result files: `plan.csv`, `reference.csv`, `footholds.csv`, and an output directory that
-//! is filled completely or not at all.
+//! Result files: `plan.csv`, `support.csv`, `reference.csv`, `footholds.csv`, and an output
+//! directory that is filled completely or not at all. CSV files are written with the `csv`
+//! crate in the house format of [`crate::util::table`] (a units line, then the header).
 //!
 //! Numbers are written with a fixed precision so identical inputs give identical bytes.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use crate::constraints::Phase;
 use crate::learn::skill::Skill;
 use crate::model::InputError;
 use crate::model::robot::Side;
 use crate::model::state::{ETA_COLUMNS, mirror_cov};
 use crate::plan::Plan;
+use crate::util::table::{Cell, CsvText, f, s};
 
-/// `plan.csv`: the plan on its dense 1 ms grid — t, the 9 of eta, the true DCM x/y (eq. 9
-/// with omega of eq. 8), the implied CoP x/y (eq. 7) and the phase (world frame).
+/// Columns of `plan.csv` with their units: t, the 9 of eta, the true DCM and implied CoP,
+/// the phase, then (added after the first release, beside the others) the DCM capture
+/// region of the phase at t per axis, the true omega and its bounds, and the id of the
+/// support polygon of the phase (its vertices are in `support.csv`).
+pub const PLAN_COLUMNS: [(&str, &str); 24] = [
+    ("t", "s"),
+    ("cx", "m"),
+    ("cy", "m"),
+    ("cz", "m"),
+    ("dcx", "m/s"),
+    ("dcy", "m/s"),
+    ("dcz", "m/s"),
+    ("ddcx", "m/s^2"),
+    ("ddcy", "m/s^2"),
+    ("ddcz", "m/s^2"),
+    ("dcm_x", "m"),
+    ("dcm_y", "m"),
+    ("cop_x", "m"),
+    ("cop_y", "m"),
+    ("phase", "-"),
+    ("dcm_x_lo", "m"),
+    ("dcm_x_hi", "m"),
+    ("dcm_y_lo", "m"),
+    ("dcm_y_hi", "m"),
+    ("omega", "1/s"),
+    ("omega_lo", "1/s"),
+    ("omega_hi", "1/s"),
+    ("support_z", "m"),
+    ("support_id", "-"),
+];
+
+/// `plan.csv`: the plan on its dense 1 ms grid (world frame), columns [`PLAN_COLUMNS`]:
+/// t, the 9 of eta, the true DCM x/y (eq. 9 with omega of eq. 8), the implied CoP x/y
+/// (eq. 7), the phase, the DCM capture region of that phase (eqs. 19-22), the true omega
+/// (eq. 8) and its bounds (eq. 24), the support height and the support polygon's id
+/// (`support.csv`).
 pub fn plan_csv(plan: &Plan) -> String {
-    let mut s = String::new();
-    s.push('t');
-    for c in ETA_COLUMNS {
-        s.push(',');
-        s.push_str(c);
-    }
-    s.push_str(",dcm_x,dcm_y,cop_x,cop_y,phase\n");
+    let mut out = CsvText::new(&PLAN_COLUMNS);
+    let c = plan.constraints();
+    let mut row: Vec<Cell> = Vec::with_capacity(PLAN_COLUMNS.len());
     for (t, e) in plan.times().iter().zip(&plan.samples) {
-        let _ = write!(s, "{t:.3}");
-        for v in e.iter() {
-            let _ = write!(s, ",{v:.9}");
-        }
+        row.clear();
+        row.push(f(*t, 3));
+        row.extend(e.iter().map(|v| f(*v, 9)));
         let xi = plan.dcm(*t, e);
         let p = plan.cop(*t, e);
-        let _ = writeln!(
-            s,
-            ",{:.9},{:.9},{:.9},{:.9},{}",
-            xi[0],
-            xi[1],
-            p[0],
-            p[1],
-            plan.phase(*t).name()
-        );
+        row.extend([xi[0], xi[1], p[0], p[1]].map(|v| f(v, 9)));
+        let phase = plan.phase(*t);
+        row.push(s(phase.name()));
+        let b = plan.dcm_bounds(*t);
+        row.extend([b[0].min, b[0].max, b[1].min, b[1].max].map(|v| f(v, 9)));
+        row.push(f(plan.omega(*t, e), 6));
+        row.push(f(c.omega.min, 6));
+        row.push(f(c.omega.max, 6));
+        row.push(f(plan.support_height(*t), 9));
+        row.push(Cell::Int(phase.index() as i64));
+        out.row(&row);
     }
-    s
+    out.finish()
+}
+
+/// `support.csv`: the vertices of the support polygon of every phase (world frame, in
+/// order around the polygon): `support_id` (as in `plan.csv`), the phase, the vertex's
+/// index and its x, y (m).
+pub fn support_csv(plan: &Plan) -> String {
+    let mut out = CsvText::new(&[
+        ("support_id", "-"),
+        ("phase", "-"),
+        ("vertex", "-"),
+        ("x", "m"),
+        ("y", "m"),
+    ]);
+    for phase in Phase::ALL {
+        for (k, v) in plan.support_polygon(phase).vertices.iter().enumerate() {
+            out.row((
+                Cell::Int(phase.index() as i64),
+                s(phase.name()),
+                Cell::Int(k as i64),
+                f(v.x, 9),
+                f(v.y, 9),
+            ));
+        }
+    }
+    out.finish()
 }
 
 /// `reference.csv`: the GMR reference in the plan's world frame — t, the mean (9), and the
-/// covariance (81, row-major `cov_i_j`).
+/// covariance (81, row-major `cov_i_j`, in the units of the product of components i and j).
 pub fn reference_csv(skill: &Skill, plan: &Plan) -> String {
-    let mut s = String::from("t");
-    for c in ETA_COLUMNS {
-        let _ = write!(s, ",mean_{c}");
+    const UNITS: [&str; 9] = [
+        "m", "m", "m", "m/s", "m/s", "m/s", "m/s^2", "m/s^2", "m/s^2",
+    ];
+    let mut names: Vec<(String, String)> = vec![("t".into(), "s".into())];
+    for (c, u) in ETA_COLUMNS.iter().zip(UNITS) {
+        names.push((format!("mean_{c}"), u.to_string()));
     }
     for i in 0..9 {
         for j in 0..9 {
-            let _ = write!(s, ",cov_{i}_{j}");
+            let u = if UNITS[i] == UNITS[j] {
+                format!("({})^2", UNITS[i])
+            } else {
+                format!("{}*{}", UNITS[i], UNITS[j])
+            };
+            names.push((format!("cov_{i}_{j}"), u));
         }
     }
-    s.push('\n');
+    let cols: Vec<(&str, &str)> = names
+        .iter()
+        .map(|(a, b)| (a.as_str(), b.as_str()))
+        .collect();
+    let mut out = CsvText::new(&cols);
     let r = skill.reference();
     let frame = crate::plan::Frame::of(&plan.footholds);
+    let mut row: Vec<Cell> = Vec::with_capacity(cols.len());
     for k in 0..r.len() {
         let m = frame.to_world(&r.mean[k]);
         let c = if plan.footholds.support == Side::Left {
@@ -64,32 +135,37 @@ pub fn reference_csv(skill: &Skill, plan: &Plan) -> String {
         } else {
             r.cov[k]
         };
-        let _ = write!(s, "{:.3}", r.t[k]);
-        for v in m.iter() {
-            let _ = write!(s, ",{v:.9}");
-        }
+        row.clear();
+        row.push(f(r.t[k], 3));
+        row.extend(m.iter().map(|v| f(*v, 9)));
         for i in 0..9 {
             for j in 0..9 {
-                let _ = write!(s, ",{:.6e}", c[(i, j)]);
+                row.push(Cell::Sci(c[(i, j)], 6));
             }
         }
-        s.push('\n');
+        out.row(&row);
     }
-    s
+    out.finish()
 }
 
 /// `footholds.csv`: name, x, y, z (m), foot side.
 pub fn footholds_csv(plan: &Plan) -> String {
-    let f = &plan.footholds;
-    let mut s = String::from("name,x,y,z,foot\n");
+    let fh = &plan.footholds;
+    let mut out = CsvText::new(&[
+        ("name", "-"),
+        ("x", "m"),
+        ("y", "m"),
+        ("z", "m"),
+        ("foot", "-"),
+    ]);
     for (name, p, side) in [
-        ("previous", f.previous, f.support.other()),
-        ("current", f.current, f.support),
-        ("next", f.next, f.support.other()),
+        ("previous", fh.previous, fh.support.other()),
+        ("current", fh.current, fh.support),
+        ("next", fh.next, fh.support.other()),
     ] {
-        let _ = writeln!(s, "{name},{:.6},{:.6},{:.6},{}", p.x, p.y, p.z, side.name());
+        out.row((s(name), f(p.x, 6), f(p.y, 6), f(p.z, 6), s(side.name())));
     }
-    s
+    out.finish()
 }
 
 /// A set of files written into a directory only once all of them are ready: they are

@@ -3,13 +3,53 @@
 //! precision and rows a fixed order, so identical inputs give identical bytes (except the
 //! plan times in `walk.json`, which are wall-clock measurements).
 
-use std::fmt::Write as _;
-
+use crate::util::table::{Cell, CsvText, f, s};
 use crate::walk::footsteps::Foothold;
 use crate::walk::runner::WalkResult;
 use crate::walk::scenario::Scenario;
 
-/// Columns of `trajectory.csv`.
+/// Columns of `trajectory.csv` with their units.
+pub const TRAJECTORY_UNITS: [(&str, &str); 37] = [
+    ("t", "s"),
+    ("cycle", "-"),
+    ("phase", "-"),
+    ("cx", "m"),
+    ("cy", "m"),
+    ("cz", "m"),
+    ("dcx", "m/s"),
+    ("dcy", "m/s"),
+    ("dcz", "m/s"),
+    ("ddcx", "m/s^2"),
+    ("ddcy", "m/s^2"),
+    ("ddcz", "m/s^2"),
+    ("ref_cx", "m"),
+    ("ref_cy", "m"),
+    ("ref_cz", "m"),
+    ("dcm_x", "m"),
+    ("dcm_y", "m"),
+    ("dcm_ref_x", "m"),
+    ("dcm_ref_y", "m"),
+    ("dcm_x_lo", "m"),
+    ("dcm_x_hi", "m"),
+    ("dcm_y_lo", "m"),
+    ("dcm_y_hi", "m"),
+    ("cop_x", "m"),
+    ("cop_y", "m"),
+    ("cop_ref_x", "m"),
+    ("cop_ref_y", "m"),
+    ("support_z", "m"),
+    ("omega", "1/s"),
+    ("left_x", "m"),
+    ("left_y", "m"),
+    ("left_z", "m"),
+    ("left_contact", "-"),
+    ("right_x", "m"),
+    ("right_y", "m"),
+    ("right_z", "m"),
+    ("right_contact", "-"),
+];
+
+/// Columns of `trajectory.csv` (the header row).
 pub const TRAJECTORY_COLUMNS: &str = "t,cycle,phase,cx,cy,cz,dcx,dcy,dcz,ddcx,ddcy,ddcz,\
 ref_cx,ref_cy,ref_cz,dcm_x,dcm_y,dcm_ref_x,dcm_ref_y,dcm_x_lo,dcm_x_hi,dcm_y_lo,dcm_y_hi,\
 cop_x,cop_y,cop_ref_x,cop_ref_y,support_z,omega,\
@@ -18,72 +58,75 @@ left_x,left_y,left_z,left_contact,right_x,right_y,right_z,right_contact";
 /// `trajectory.csv`: one row per tick: time, cycle, phase, the simulated CoM state
 /// (position, velocity, applied acceleration), the reference CoM, the simulated and
 /// reference DCM, the plan's DCM bounds, the applied and reference CoP, the support height,
-/// omega (eq. 8) and both feet (position of the current or last contact, contact flag).
+/// omega (eq. 8) and both feet (position of the current or last contact, contact flag
+/// `true`/`false`).
 pub fn trajectory_csv(result: &WalkResult) -> String {
-    let mut s = String::with_capacity(result.samples.len() * 320);
-    s.push_str(TRAJECTORY_COLUMNS);
-    s.push('\n');
+    let mut out = CsvText::new(&TRAJECTORY_UNITS);
+    let mut row: Vec<Cell> = Vec::with_capacity(TRAJECTORY_UNITS.len());
     for x in &result.samples {
-        let _ = write!(s, "{:.3},{},{}", x.t, x.cycle, x.phase);
-        for v in x.eta.iter() {
-            let _ = write!(s, ",{v:.6}");
-        }
-        for v in x.eta_ref.iter().take(3) {
-            let _ = write!(s, ",{v:.6}");
-        }
-        for v in x
-            .dcm
-            .iter()
-            .chain(&x.dcm_ref)
-            .chain(x.dcm_bounds.iter().flatten())
-            .chain(&x.cop)
-            .chain(&x.cop_ref)
-        {
-            let _ = write!(s, ",{v:.6}");
-        }
-        let _ = write!(s, ",{:.6},{:.6}", x.support_z, x.omega);
+        row.clear();
+        row.push(f(x.t, 3));
+        row.push(Cell::Int(x.cycle as i64));
+        row.push(s(x.phase));
+        row.extend(x.eta.iter().map(|v| f(*v, 6)));
+        row.extend(x.eta_ref.iter().take(3).map(|v| f(*v, 6)));
+        row.extend(
+            x.dcm
+                .iter()
+                .chain(&x.dcm_ref)
+                .chain(x.dcm_bounds.iter().flatten())
+                .chain(&x.cop)
+                .chain(&x.cop_ref)
+                .map(|v| f(*v, 6)),
+        );
+        row.push(f(x.support_z, 6));
+        row.push(f(x.omega, 6));
         for foot in &x.feet {
-            let _ = write!(
-                s,
-                ",{:.6},{:.6},{:.6},{}",
-                foot[0], foot[1], foot[2], foot[3] as u8
-            );
+            row.extend(foot[..3].iter().map(|v| f(*v, 6)));
+            row.push(Cell::Bool(foot[3] != 0.0));
         }
-        s.push('\n');
+        out.row(&row);
     }
-    s
+    out.finish()
 }
 
 /// `footsteps.csv`: every foothold of the scenario with its side, the timing of the step
 /// that lands on it, the nominal CoM height above it, the generator segment, and whether
-/// the walk put a foot on it.
+/// the walk put a foot on it (`true`/`false`).
 pub fn footsteps_csv(scenario: &Scenario, result: &WalkResult) -> String {
     let used = used_footholds(result);
-    let mut s = String::from(
-        "index,x,y,z,side,step_time_s,double_support_ratio,com_height_m,segment,taken\n",
-    );
-    for f in &scenario.footholds {
-        let seg = f
+    let mut out = CsvText::new(&[
+        ("index", "-"),
+        ("x", "m"),
+        ("y", "m"),
+        ("z", "m"),
+        ("side", "-"),
+        ("step_time_s", "s"),
+        ("double_support_ratio", "-"),
+        ("com_height_m", "m"),
+        ("segment", "-"),
+        ("taken", "-"),
+    ]);
+    for fh in &scenario.footholds {
+        let seg = fh
             .origin
             .segment
             .map(|i| format!("steps[{i}]"))
             .unwrap_or_else(|| "start".into());
-        let _ = writeln!(
-            s,
-            "{},{:.6},{:.6},{:.6},{},{:.3},{:.3},{:.6},{},{}",
-            f.index,
-            f.position[0],
-            f.position[1],
-            f.position[2],
-            f.side.name(),
-            f.timing.step_time_s,
-            f.timing.double_support_ratio,
-            f.com_height_m,
-            seg,
-            u8::from(f.index < used)
-        );
+        out.row((
+            Cell::Int(fh.index as i64),
+            f(fh.position[0], 6),
+            f(fh.position[1], 6),
+            f(fh.position[2], 6),
+            s(fh.side.name()),
+            f(fh.timing.step_time_s, 3),
+            f(fh.timing.double_support_ratio, 3),
+            f(fh.com_height_m, 6),
+            s(seg),
+            Cell::Bool(fh.index < used),
+        ));
     }
-    s
+    out.finish()
 }
 
 /// Number of footholds used by the walk: up to the last plan's `next` (a fall may end
@@ -100,27 +143,44 @@ pub fn taken<'a>(scenario: &'a Scenario, result: &WalkResult) -> &'a [Foothold] 
 
 /// `plans.csv`: one row per executed plan (no timings, so that the file is reproducible).
 pub fn plans_csv(result: &WalkResult) -> String {
-    let mut s = String::from(
-        "cycle,start_s,step_time_s,final,outcome,prev_x,prev_y,prev_z,cur_x,cur_y,cur_z,next_x,next_y,next_z,\
-violation_max_grid,violation_max_dense,cop_outside_support_max_m,desired_point_error_max_m\n",
-    );
-    for p in &result.summary.plan_details {
-        let _ = write!(
-            s,
-            "{},{:.3},{:.3},{},{}",
-            p.cycle, p.start_s, p.step_time_s, p.final_plan, p.outcome
-        );
-        for v in p.footholds.iter().flatten() {
-            let _ = write!(s, ",{v:.6}");
-        }
-        let _ = writeln!(
-            s,
-            ",{:.3e},{:.3e},{:.3e},{:.3e}",
-            p.violation_max_grid,
-            p.violation_max_dense,
-            p.cop_outside_support_max_m,
-            p.desired_point_error_max_m
-        );
+    let mut cols: Vec<(&str, &str)> = vec![
+        ("cycle", "-"),
+        ("start_s", "s"),
+        ("step_time_s", "s"),
+        ("final", "-"),
+        ("outcome", "-"),
+    ];
+    for n in [
+        "prev_x", "prev_y", "prev_z", "cur_x", "cur_y", "cur_z", "next_x", "next_y", "next_z",
+    ] {
+        cols.push((n, "m"));
     }
-    s
+    cols.extend([
+        ("violation_max_grid", "row"),
+        ("violation_max_dense", "row"),
+        ("cop_outside_support_max_m", "m"),
+        ("desired_point_error_max_m", "m"),
+    ]);
+    let mut out = CsvText::new(&cols);
+    for p in &result.summary.plan_details {
+        let mut row = vec![
+            Cell::Int(p.cycle as i64),
+            f(p.start_s, 3),
+            f(p.step_time_s, 3),
+            Cell::Bool(p.final_plan),
+            s(p.outcome.clone()),
+        ];
+        row.extend(p.footholds.iter().flatten().map(|v| f(*v, 6)));
+        row.extend(
+            [
+                p.violation_max_grid,
+                p.violation_max_dense,
+                p.cop_outside_support_max_m,
+                p.desired_point_error_max_m,
+            ]
+            .map(|v| Cell::Sci(v, 3)),
+        );
+        out.row(&row);
+    }
+    out.finish()
 }

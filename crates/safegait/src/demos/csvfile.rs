@@ -7,7 +7,8 @@
 //! estimated by a local quadratic least-squares fit ([`estimate_derivatives`]).
 //!
 //! Values are written with 9 decimals (`{:.9}`: 1 ns, 1 nm, ...), so that the same
-//! demonstration always gives the same bytes.
+//! demonstration always gives the same bytes, under a units line (`# units: t s, cx m, ...`,
+//! [`crate::util::table`]); files are read with or without it.
 
 use std::path::Path;
 
@@ -16,6 +17,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::model::InputError;
 use crate::model::state::{ETA_COLUMNS, Eta};
 use crate::model::toml_util::read_text;
+use crate::util::table::{CsvText, fixed, read_records};
 
 use super::Demonstration;
 
@@ -70,17 +72,12 @@ pub fn parse_demo_csv(text: &str, name: &str) -> Result<ParsedCsv, InputError> {
     let mut t: Vec<f64> = Vec::new();
     let mut rows: Vec<[f64; 10]> = Vec::new();
     let mut lines: Vec<usize> = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let line = if i == 0 {
-            raw.trim_start_matches('\u{feff}').trim()
-        } else {
-            raw.trim()
-        };
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(|f| f.trim()).collect();
+    let records = read_records(text).map_err(|(line, msg)| {
+        InputError::new(format!("not readable as CSV: {msg}")).at_line(line)
+    })?;
+    for rec in &records {
+        let line_no = rec.line;
+        let fields: Vec<&str> = rec.fields.iter().map(|f| f.as_str()).collect();
         let Some((header_line, slots, names)) = &header else {
             header = Some(parse_header(&fields, line_no)?);
             continue;
@@ -315,15 +312,19 @@ pub fn estimate_derivatives(
     Ok((vel, acc))
 }
 
-/// A number with 9 decimals, without a negative sign on a rounded zero.
-pub(crate) fn fmt9(v: f64) -> String {
-    let s = format!("{v:.9}");
-    if s.starts_with('-') && s[1..].bytes().all(|b| b == b'0' || b == b'.') {
-        s[1..].to_string()
-    } else {
-        s
-    }
-}
+/// Columns of a demonstration file with their units.
+pub const DEMO_COLUMNS: [(&str, &str); 10] = [
+    ("t", "s"),
+    ("cx", "m"),
+    ("cy", "m"),
+    ("cz", "m"),
+    ("dcx", "m/s"),
+    ("dcy", "m/s"),
+    ("dcz", "m/s"),
+    ("ddcx", "m/s^2"),
+    ("ddcy", "m/s^2"),
+    ("ddcz", "m/s^2"),
+];
 
 /// The CSV text of a demonstration (full state, 9 decimals).
 pub fn demo_csv_string(demo: &Demonstration) -> Result<String, InputError> {
@@ -335,20 +336,8 @@ pub fn demo_csv_string(demo: &Demonstration) -> Result<String, InputError> {
             demo.eta.len()
         )));
     }
-    let clean_name: String = demo
-        .name
-        .chars()
-        .map(|c| if c.is_control() { ' ' } else { c })
-        .collect();
-    let mut out = String::with_capacity(demo.t.len() * 120 + 200);
-    out.push_str(&format!("# safegait demonstration: {clean_name}\n"));
-    out.push_str("# units: t s; cx cy cz m; dcx dcy dcz m/s; ddcx ddcy ddcz m/s^2\n");
-    out.push('t');
-    for c in ETA_COLUMNS {
-        out.push(',');
-        out.push_str(c);
-    }
-    out.push('\n');
+    let title = format!("safegait demonstration: {}", demo.name);
+    let mut out = CsvText::with_comments(&[title.as_str()], &DEMO_COLUMNS);
     for (k, (t, e)) in demo.t.iter().zip(&demo.eta).enumerate() {
         if !t.is_finite() || e.iter().any(|v| !v.is_finite()) {
             return Err(InputError::new(format!(
@@ -357,14 +346,13 @@ pub fn demo_csv_string(demo: &Demonstration) -> Result<String, InputError> {
                 k + 1
             )));
         }
-        out.push_str(&fmt9(*t));
-        for v in e.iter() {
-            out.push(',');
-            out.push_str(&fmt9(*v));
-        }
-        out.push('\n');
+        let row: Vec<String> = std::iter::once(*t)
+            .chain(e.iter().copied())
+            .map(|v| fixed(v, 9))
+            .collect();
+        out.row(row);
     }
-    Ok(out)
+    Ok(out.finish())
 }
 
 /// Write a demonstration as CSV (full state, 9 decimals).

@@ -647,11 +647,12 @@ fn build_report(p: ReportParts) -> PlanReport {
             p.generation.rounds
         ));
     }
-    if err_max > 3e-3 {
-        warnings.push(format!(
-            "a desired point is missed by {err_max:.4} m (> 3 mm)"
-        ));
-    }
+    warnings.extend(super::report::desired_point_warnings(
+        &p.errors,
+        p.problem.desired_c.map(|d| d.t),
+        &p.active,
+        3e-3,
+    ));
     let speed = final_velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
     if speed > 1e-3 {
         warnings.push(format!(

@@ -156,3 +156,68 @@ impl fmt::Display for PlanReport {
         Ok(())
     }
 }
+
+/// Names of the four desired points of Section VI, in order.
+pub const DESIRED_POINT_NAMES: [&str; 4] = ["t = 0", "t = T/2", "t = T", "t = 2T"];
+
+/// Rows within this time of a desired point count as binding at that point (s).
+const BINDING_WINDOW_S: f64 = 0.1;
+
+/// The time of an active row from its label (`... at t=0.123 s`).
+fn label_time(label: &str) -> Option<f64> {
+    let rest = label.rsplit_once(" at t=")?.1;
+    rest.trim_end_matches(" s").trim().parse().ok()
+}
+
+/// One warning per desired point missed by more than `tol` (m): which point (t = 0, T/2,
+/// T or 2T) and its time, the error per axis, and the active rows that bind near that time
+/// (within 0.1 s; else the three nearest in time).
+pub fn desired_point_warnings(
+    errors: &[[f64; 3]; 4],
+    times: [f64; 4],
+    active: &[String],
+    tol: f64,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    for k in 0..4 {
+        let e = errors[k];
+        let norm = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if norm <= tol {
+            continue;
+        }
+        let t = times[k];
+        let mut timed: Vec<(f64, &str)> = active
+            .iter()
+            .filter_map(|l| label_time(l).map(|lt| ((lt - t).abs(), l.as_str())))
+            .collect();
+        timed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let near: Vec<&str> = timed
+            .iter()
+            .filter(|(d, _)| *d <= BINDING_WINDOW_S)
+            .map(|(_, l)| *l)
+            .collect();
+        let binding = if !near.is_empty() {
+            format!(
+                "rows binding within {BINDING_WINDOW_S} s: {}",
+                near.join("; ")
+            )
+        } else if !timed.is_empty() {
+            let few: Vec<&str> = timed.iter().take(3).map(|(_, l)| *l).collect();
+            format!(
+                "no row binds within {BINDING_WINDOW_S} s; the nearest active rows: {}",
+                few.join("; ")
+            )
+        } else {
+            "no row is active: the GMR reference itself does not reach the point".to_string()
+        };
+        out.push(format!(
+            "the desired point at {} (t = {t:.3} s) is missed by {norm:.4} m (> {:.0} mm): error x {:+.4} m, y {:+.4} m, z {:+.4} m; {binding}",
+            DESIRED_POINT_NAMES[k],
+            tol * 1e3,
+            e[0],
+            e[1],
+            e[2]
+        ));
+    }
+    out
+}

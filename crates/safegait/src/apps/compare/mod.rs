@@ -209,6 +209,16 @@ pub struct LcKmpStages {
 
 /// Run every method on `task` for Walker2 (the paper's robot and tasks).
 pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, BaselineError> {
+    compare_with_progress(task, config, &mut |_, _| {})
+}
+
+/// [`compare`], calling `progress(done, total)` after every timed run (and once the warm
+/// series is done).
+pub fn compare_with_progress(
+    task: Task,
+    config: &CompareConfig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Comparison, BaselineError> {
     let robot = Robot::walker2();
     let footholds = task.footholds(&robot);
     let request = PlanRequest::new(footholds);
@@ -340,7 +350,8 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
     let mut paper_ms = Vec::with_capacity(runs);
     let mut lc_stages: Vec<[f64; 5]> = Vec::with_capacity(runs);
     let one = std::slice::from_ref(&request);
-    for _ in 0..runs {
+    for run in 0..runs {
+        progress(run, runs + 1);
         if paper_formulation.is_some() {
             // The paper's formulation fails the 1 ms verification; `bench_replans` still
             // times the plan (it counts it as a failure).
@@ -394,6 +405,7 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
         .any(|r| r.method == Method::LcKmp && r.evaluation.is_some());
     // Warm: one Planner replans the same request `runs` times, warm-started from the
     // previous plan's active rows (`safegait bench`'s warm series; the first plan is cold).
+    progress(runs, runs + 1);
     let lc_kmp_warm = if lc_ok {
         let warm = bench_replans(&skill, task, &vec![request.clone(); runs], true);
         (warm.failures == 0)
@@ -416,6 +428,7 @@ pub fn compare(task: Task, config: &CompareConfig) -> Result<Comparison, Baselin
             evaluation: med(4),
         }
     });
+    progress(runs + 1, runs + 1);
     Ok(Comparison {
         task,
         robot,

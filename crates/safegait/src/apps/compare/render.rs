@@ -4,6 +4,8 @@ use std::fmt::Write as _;
 
 use serde_json::{Value, json};
 
+use crate::util::table::{Cell, CsvText, f, s};
+
 use crate::baselines::Method;
 use crate::baselines::mpc::RowStrategy;
 use crate::model::Task;
@@ -255,40 +257,106 @@ impl Comparison {
         s
     }
 
-    /// `trajectories.csv`: t and, per method, the CoM and the true DCM on the 1 ms grid.
+    /// `trajectories.csv`: t and, per method, the CoM and the true DCM on the 1 ms grid
+    /// (wide: `<method>_cx`, ...). [`Comparison::long_csv`] has everything in long format.
     pub fn trajectories_csv(&self) -> String {
-        let mut s = String::from("t");
         let ok: Vec<&MethodResult> = self
             .results
             .iter()
             .filter(|r| r.trajectory.is_some())
             .collect();
+        let mut names: Vec<(String, &str)> = vec![("t".into(), "s")];
         for r in &ok {
             for c in ["cx", "cy", "cz", "dcm_x", "dcm_y"] {
-                let _ = write!(s, ",{}_{c}", r.method.key());
+                names.push((format!("{}_{c}", r.method.key()), "m"));
             }
         }
-        s.push('\n');
+        let cols: Vec<(&str, &str)> = names.iter().map(|(n, u)| (n.as_str(), *u)).collect();
+        let mut out = CsvText::new(&cols);
         let cons = crate::constraints::Constraints::new(
             &self.robot,
             &self.footholds,
             crate::constraints::ConstraintSpec::paper(),
         );
         for t in crate::baselines::evaluate::dense_times(&self.robot) {
-            let _ = write!(s, "{t:.3}");
+            let mut row = vec![f(t, 3)];
             for r in &ok {
                 if let Some(tr) = &r.trajectory {
                     let e = tr.eval(t);
                     let xi = crate::baselines::evaluate::true_dcm(&cons, t, &e);
-                    let _ = write!(
-                        s,
-                        ",{:.9},{:.9},{:.9},{:.9},{:.9}",
-                        e[0], e[1], e[2], xi[0], xi[1]
-                    );
+                    row.extend([e[0], e[1], e[2], xi[0], xi[1]].map(|v| f(v, 9)));
                 }
             }
-            s.push('\n');
+            out.row(&row);
         }
-        s
+        out.finish()
+    }
+
+    /// `compare.csv`: every method's trajectory in long format, one row per method and 1 ms
+    /// time (world frame): the method key, t, the CoM state `c, dc, ddc`, the true DCM and
+    /// the implied CoP (omega of eq. 8), the phase, the DCM capture region of the phase
+    /// (eqs. 19-22) and the extent of the support polygon of the phase per axis.
+    pub fn long_csv(&self) -> String {
+        let mut cols: Vec<(&str, &str)> = vec![("method", "-"), ("t", "s")];
+        cols.extend(crate::util::table::ETA_UNITS);
+        cols.extend([
+            ("dcm_x", "m"),
+            ("dcm_y", "m"),
+            ("cop_x", "m"),
+            ("cop_y", "m"),
+            ("phase", "-"),
+            ("dcm_x_lo", "m"),
+            ("dcm_x_hi", "m"),
+            ("dcm_y_lo", "m"),
+            ("dcm_y_hi", "m"),
+            ("support_x_lo", "m"),
+            ("support_x_hi", "m"),
+            ("support_y_lo", "m"),
+            ("support_y_hi", "m"),
+        ]);
+        let mut out = CsvText::new(&cols);
+        let cons = crate::constraints::Constraints::new(
+            &self.robot,
+            &self.footholds,
+            crate::constraints::ConstraintSpec::paper(),
+        );
+        let times = crate::baselines::evaluate::dense_times(&self.robot);
+        let mut row: Vec<Cell> = Vec::with_capacity(cols.len());
+        for r in &self.results {
+            let Some(tr) = &r.trajectory else { continue };
+            for &t in &times {
+                let e = tr.eval(t);
+                let w = cons.true_omega(t, &e);
+                let xi = crate::model::vhip::dcm(&e, w);
+                let cop = crate::model::vhip::cop(&e, w);
+                let phase = cons.phases.phase_at(t);
+                row.clear();
+                row.push(s(r.method.key()));
+                row.push(f(t, 3));
+                row.extend(e.iter().map(|v| f(*v, 9)));
+                row.extend([xi[0], xi[1], cop[0], cop[1]].map(|v| f(v, 9)));
+                row.push(s(phase.name()));
+                for a in 0..2 {
+                    let b = crate::constraints::dcm::region(&cons, t, phase, a);
+                    row.extend([b.min, b.max].map(|v| f(v, 9)));
+                }
+                let poly = &cons.polygons[phase.index()];
+                for a in 0..2 {
+                    let lo = poly
+                        .vertices
+                        .iter()
+                        .map(|v| v[a])
+                        .fold(f64::INFINITY, f64::min);
+                    let hi = poly
+                        .vertices
+                        .iter()
+                        .map(|v| v[a])
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    row.extend([lo, hi].map(|v| f(v, 9)));
+                }
+                out.row(&row);
+            }
+        }
+        out.finish()
     }
 }

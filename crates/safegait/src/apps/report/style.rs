@@ -60,6 +60,8 @@ pub const FOOT_CURRENT: RGBColor = RGBColor(0, 114, 178);
 pub const FOOT_NEXT: RGBColor = RGBColor(0, 158, 115);
 /// Phase boundaries and shading of double support.
 pub const PHASE: RGBColor = RGBColor(120, 120, 120);
+/// Pushes and the brake in walk plots (black).
+pub const PUSH: RGBColor = RGBColor(0, 0, 0);
 /// Text.
 pub const TEXT: RGBColor = RGBColor(30, 30, 30);
 /// Axes.
@@ -107,6 +109,11 @@ pub fn bound_line(color: RGBColor) -> Stroke {
 /// A phase boundary: thin grey dashes.
 pub fn phase_boundary() -> Stroke {
     Stroke::new(alpha(PHASE, 0.8), 1, Dash::Dashed)
+}
+
+/// A push (walk plots): a black solid line, 2 px.
+pub fn push_line() -> Stroke {
+    Stroke::new(alpha(PUSH, 0.85), 2, Dash::Solid)
 }
 
 /// Shading of double-support intervals.
