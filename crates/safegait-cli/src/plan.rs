@@ -210,7 +210,10 @@ fn page_inputs(
         .first()
         .copied()
         .unwrap_or_else(safegait::model::Eta::zeros);
-    let v = |a: usize| format!("[{:.4}, {:.4}, {:.4}]", e[a], e[a + 1], e[a + 2]);
+    let v = |a: usize| {
+        let f = |x: f64| safegait::util::table::fixed(x, 4);
+        format!("[{}, {}, {}]", f(e[a]), f(e[a + 1]), f(e[a + 2]))
+    };
     vec![
         (
             "command".into(),

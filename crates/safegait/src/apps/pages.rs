@@ -174,7 +174,7 @@ pub fn plan_page(
                 vec![
                     names[k].to_string(),
                     format!("{:.3}", d.t),
-                    format!("{:.4}, {:.4}, {:.4}", d.eta[0], d.eta[1], d.eta[2]),
+                    [d.eta[0], d.eta[1], d.eta[2]].map(|v| crate::util::table::fixed(v, 4)).join(", "),
                     e3(e[0]),
                     e3(e[1]),
                     e3(e[2]),
@@ -431,4 +431,43 @@ pub fn table_page(
     add_figures(&mut p, figures);
     p.heading("Files").files(files);
     p.render()
+}
+
+/// `demos.svg` of `safegait demos --out` and `demos import`: every demonstration's CoM
+/// position x, y, z against time in the canonical frame (right support foot at the origin).
+pub fn demo_set_figure(set: &crate::demos::DemoSet) -> Result<String, crate::error::Error> {
+    use crate::apps::report::figure::{Dash, Figure, Panel, Stroke};
+    use crate::apps::report::style::{self, alpha};
+    let mut panels = Vec::new();
+    for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+        let mut p = Panel::new(format!("CoM {axis}"), "t (s)", format!("c_{axis} (m)"));
+        let ph = set.step_time_s;
+        p.x_span(
+            "",
+            ph - 0.1 * ph,
+            ph + 0.1 * ph,
+            style::double_support_fill(),
+        );
+        for d in &set.demos {
+            p.line(
+                "demonstrations",
+                d.t.iter().zip(&d.eta).map(|(&t, e)| (t, e[a])).collect(),
+                Stroke::new(alpha(style::DEMO, 0.8), 1, Dash::Solid),
+            );
+        }
+        panels.push(p);
+    }
+    let mut f = Figure::new(
+        "Demonstrations — canonical frame (right support foot dⁱ at the origin), cf. Fig. 7",
+        1500,
+        560,
+    );
+    f.subtitle(format!(
+        "{} demonstrations of {}, T = {:.3} s, each over [0, 2T]",
+        set.demos.len(),
+        set.source_robot,
+        set.step_time_s
+    ));
+    f.row(1.0, panels);
+    f.render()
 }

@@ -225,16 +225,31 @@ impl DemoSet {
     /// manifest and CSV files (it is then a demonstration set), so that a wrong path cannot
     /// wipe unrelated data.
     pub fn write_dir(&self, dir: &Path) -> Result<(), InputError> {
+        self.write_dir_with(dir, &[])
+    }
+
+    /// [`DemoSet::write_dir`] with extra files beside the set (a report: `index.html` and
+    /// `.svg` figures, the only other files a set's directory may hold).
+    pub fn write_dir_with(&self, dir: &Path, extra: &[(String, String)]) -> Result<(), InputError> {
         let files = self.file_names()?;
         self.check_windows()?;
         let manifest = self.manifest_string(&files)?;
-        let mut contents = Vec::with_capacity(files.len() + 1);
+        let mut contents = Vec::with_capacity(files.len() + 1 + extra.len());
         contents.push((MANIFEST.to_string(), manifest));
         for (f, d) in files.iter().zip(&self.demos) {
             contents.push((
                 f.clone(),
                 demo_csv_string(d).map_err(|e| e.in_file(dir.join(f)))?,
             ));
+        }
+        for (name, text) in extra {
+            if !is_report_file(name) || files.contains(name) {
+                return Err(InputError::new(format!(
+                    "{name:?} cannot be written beside a demonstration set (only index.html and .svg files)"
+                ))
+                .in_file(dir));
+            }
+            contents.push((name.clone(), text.clone()));
         }
 
         let io_err = |what: &str, p: &Path, e: std::io::Error| {
@@ -422,6 +437,12 @@ impl DemoSet {
 }
 
 /// Refuse to replace a directory that holds anything but a manifest and CSV files.
+/// A report file that may sit beside a demonstration set: `index.html` or a `.svg` figure.
+fn is_report_file(name: &str) -> bool {
+    name == "index.html"
+        || (name.ends_with(".svg") && is_plain_relative(name) && !name.contains('/'))
+}
+
 fn refuse_foreign_contents(dir: &Path) -> Result<(), InputError> {
     if !dir.is_dir() {
         return Err(InputError::new("exists and is not a directory").in_file(dir));
@@ -432,10 +453,10 @@ fn refuse_foreign_contents(dir: &Path) -> Result<(), InputError> {
         let entry = entry.map_err(|e| InputError::new(format!("cannot list: {e}")).in_file(dir))?;
         let name = entry.file_name().to_string_lossy().into_owned();
         let is_file = entry.file_type().map(|t| t.is_file()).unwrap_or(false);
-        if !(is_file && (name == MANIFEST || name.ends_with(".csv"))) {
+        if !(is_file && (name == MANIFEST || name.ends_with(".csv") || is_report_file(&name))) {
             return Err(InputError::new(format!(
                 "refusing to replace this directory: it contains {name:?}, which is not part \
-                 of a demonstration set (only {MANIFEST} and .csv files)"
+                 of a demonstration set (only {MANIFEST} and .csv files, and a report: index.html, .svg)"
             ))
             .in_file(dir));
         }

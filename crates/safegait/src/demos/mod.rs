@@ -13,6 +13,7 @@
 //! - [`preview`]: synthetic demonstrations by ZMP preview control (Kajita et al. 2003).
 //! - [`csvfile`]: one demonstration per CSV file, full state or positions only.
 //! - [`manifest`]: a set on disk, `manifest.toml` plus the CSV files.
+//! - [`import`]: demonstrations cut from a continuous walking log.
 //! - [`transform`]: mirroring and kinematic scaling to another robot (paper Remark 3).
 
 use std::collections::BTreeMap;
@@ -23,6 +24,7 @@ use crate::model::robot::Side;
 use crate::model::state::Eta;
 
 pub mod csvfile;
+pub mod import;
 pub mod manifest;
 pub mod preview;
 pub mod transform;
