@@ -27,10 +27,11 @@ use super::footsteps::{Foothold, StepTiming};
 use file::{Loc, ScenarioFile};
 
 /// Names of the built-in scenarios.
-pub const BUILTIN: [&str; 6] = [
+pub const BUILTIN: [&str; 7] = [
     "stone",
     "stairs",
     "stretch",
+    "walk-20",
     "coman-stairs",
     "coman-brake",
     "coman-push",
@@ -42,6 +43,7 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "stone" => include_str!("../../../scenarios/stone.toml"),
         "stairs" => include_str!("../../../scenarios/stairs.toml"),
         "stretch" => include_str!("../../../scenarios/stretch.toml"),
+        "walk-20" => include_str!("../../../scenarios/walk-20.toml"),
         "coman-stairs" => include_str!("../../../scenarios/coman-stairs.toml"),
         "coman-brake" => include_str!("../../../scenarios/coman-brake.toml"),
         "coman-push" => include_str!("../../../scenarios/coman-push.toml"),
