@@ -154,3 +154,12 @@ pub fn describe(
         })
         .collect()
 }
+
+/// The command line as the user would type it (`safegait` and the arguments), for reports:
+/// the same command gives the same page wherever the binary is.
+pub fn command_line() -> String {
+    std::iter::once("safegait".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}

@@ -103,10 +103,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<u8> {
         }
         let files = crate::common::describe(&out, &FILES);
         let inputs = vec![
-            (
-                "command".to_string(),
-                std::env::args().collect::<Vec<_>>().join(" "),
-            ),
+            ("command".to_string(), crate::common::command_line()),
             ("task".into(), task.name().to_string()),
             ("robot".into(), "walker2 (the paper's)".into()),
             ("timed runs per method".into(), args.runs.to_string()),
@@ -164,10 +161,7 @@ fn run_walk(args: &CompareArgs) -> anyhow::Result<u8> {
         }
         let files = crate::common::describe(&out, &FILES);
         let inputs = vec![
-            (
-                "command".to_string(),
-                std::env::args().collect::<Vec<_>>().join(" "),
-            ),
+            ("command".to_string(), crate::common::command_line()),
             ("scenarios".into(), WALK_SCENARIOS.join(", ")),
             ("methods".into(), WALK_METHODS.map(|m| m.label()).join(", ")),
             ("mode".into(), "closed loop".into()),

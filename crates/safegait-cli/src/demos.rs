@@ -83,10 +83,7 @@ pub fn run(args: DemosArgs) -> anyhow::Result<u8> {
     cfg.seed = args.seed;
     let set = generate(&cfg)?;
     let inputs = vec![
-        (
-            "command".to_string(),
-            std::env::args().collect::<Vec<_>>().join(" "),
-        ),
+        ("command".to_string(), crate::common::command_line()),
         ("robot".into(), robot.name.clone()),
         ("count".into(), args.count.to_string()),
         ("seed".into(), args.seed.to_string()),
@@ -191,10 +188,7 @@ fn run_import(a: ImportArgs) -> anyhow::Result<u8> {
         ));
     }
     let inputs = vec![
-        (
-            "command".to_string(),
-            std::env::args().collect::<Vec<_>>().join(" "),
-        ),
+        ("command".to_string(), crate::common::command_line()),
         ("log".into(), a.log.display().to_string()),
         (
             "steps from".into(),

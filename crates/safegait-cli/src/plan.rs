@@ -215,10 +215,7 @@ fn page_inputs(
         format!("[{}, {}, {}]", f(e[a]), f(e[a + 1]), f(e[a + 2]))
     };
     vec![
-        (
-            "command".into(),
-            std::env::args().collect::<Vec<_>>().join(" "),
-        ),
+        ("command".into(), crate::common::command_line()),
         (
             "task".into(),
             match (task, &args.footholds) {

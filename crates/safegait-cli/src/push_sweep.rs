@@ -258,10 +258,7 @@ fn write_out(
         ],
     );
     let inputs = vec![
-        (
-            "command".to_string(),
-            std::env::args().collect::<Vec<_>>().join(" "),
-        ),
+        ("command".to_string(), crate::common::command_line()),
         (
             "scenario".into(),
             format!("{} ({})", scenario.name, scenario.path.display()),

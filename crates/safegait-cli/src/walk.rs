@@ -250,10 +250,7 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         }
         let files = crate::common::describe(&out, &FILES);
         let inputs = vec![
-            (
-                "command".to_string(),
-                std::env::args().collect::<Vec<_>>().join(" "),
-            ),
+            ("command".to_string(), crate::common::command_line()),
             (
                 "scenario file".to_string(),
                 scenario.path.display().to_string(),

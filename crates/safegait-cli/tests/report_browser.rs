@@ -33,10 +33,7 @@ fn chromium() -> Option<PathBuf> {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "safegait-browser-{}-{name}",
-        std::process::id()
-    ));
+    let d = std::env::temp_dir().join(format!("safegait-browser-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

@@ -738,6 +738,106 @@ fn cases() -> Vec<Case> {
         "no GMM component",
         Skill::learn(&ROBOT, &SET, &ROBOT, &cfg, &Formulation::safegait()),
     ));
+
+    let st = "state file (plan --state)";
+    let sf = Some("state.toml");
+    let state = |t: &str| {
+        safegait::model::state::parse_state(t, false).map_err(|e| e.in_file("state.toml"))
+    };
+    let state_json =
+        |t: &str| safegait::model::state::parse_state(t, true).map_err(|e| e.in_file("state.json"));
+    c.push(input_case(
+        st,
+        "8 numbers (dc has 2)",
+        sf,
+        Some("dc"),
+        true,
+        state("c = [0.0, 0.0, 0.61]\ndc = [0.3, 0.0]\nddc = [0.0, 0.0, 0.0]\n"),
+    ));
+    c.push(input_case(
+        st,
+        "unknown key",
+        sf,
+        None,
+        true,
+        state("c = [0.0, 0.0, 0.61]\nvelocity = [0.3, 0.0, 0.0]\n"),
+    ));
+    c.push(input_case(
+        st,
+        "NaN",
+        sf,
+        Some("c"),
+        true,
+        state("c = [0.0, nan, 0.61]\n"),
+    ));
+    c.push(input_case(
+        st,
+        "JSON: 8 numbers (c has 2)",
+        Some("state.json"),
+        Some("c"),
+        true,
+        state_json(
+            "{\n  \"c\": [0.0, 0.61],\n  \"dc\": [0.3, 0.0, 0.0],\n  \"ddc\": [0, 0, 0]\n}\n",
+        ),
+    ));
+
+    let lg = "walking log (demos import)";
+    let settings = safegait::demos::import::ImportSettings::new("walker2", 0.7, 0.2);
+    let log = |t: &str| {
+        safegait::demos::import::parse_log(t)
+            .map(|mut l| {
+                l.path = PathBuf::from("log.csv");
+                l
+            })
+            .map_err(|e| e.in_file("log.csv"))
+            .and_then(|l| {
+                safegait::demos::import::import(&l, None, &settings, &mut |_, _| {})
+                    .map(|i| i.kept.len())
+            })
+    };
+    let mut no_contacts = String::from("# units: t s, cx m, cy m, cz m\nt,cx,cy,cz\n");
+    for k in 0..20 {
+        no_contacts.push_str(&format!(
+            "{:.3},{:.3},0.0,0.61\n",
+            5.0 + k as f64 * 0.01,
+            k as f64 * 0.001
+        ));
+    }
+    c.push(input_case(
+        lg,
+        "no contacts and no footsteps",
+        Some("log.csv"),
+        Some("left_contact"),
+        true,
+        log(&no_contacts),
+    ));
+    c.push(input_case(
+        lg,
+        "contact flags without the feet's positions",
+        Some("log.csv"),
+        Some("left_x"),
+        true,
+        log("t,cx,cy,cz,left_contact,right_contact\n0.0,0.0,0.0,0.61,true,true\n"),
+    ));
+    c.push(input_case(
+        lg,
+        "a contact flag that is not a flag",
+        Some("log.csv"),
+        Some("right_contact"),
+        true,
+        log(
+            "t,cx,cy,cz,left_contact,right_contact,left_x,left_y,left_z,right_x,right_y,right_z\n\
+0.0,0.0,0.0,0.61,true,maybe,0,0.1,0,0,-0.1,0\n",
+        ),
+    ));
+    c.push(input_case(
+        lg,
+        "time going backwards",
+        Some("log.csv"),
+        Some("t"),
+        true,
+        log("t,cx,cy,cz\n1.0,0.0,0.0,0.61\n0.5,0.0,0.0,0.61\n"),
+    ));
     c
 }
 

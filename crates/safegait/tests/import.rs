@@ -48,8 +48,13 @@ fn a_walk_log_becomes_demonstrations_that_learn_a_skill_meeting_every_criterion(
     let settings = ImportSettings::new("walker2", robot.step_time_s, robot.double_support_ratio);
     let log = read_log(&log_path).expect("read log");
     let imported = import(&log, None, &settings, &mut |_, _| {}).expect("import");
-    let again = import(&read_log(&shifted_path).expect("read"), None, &settings, &mut |_, _| {})
-        .expect("import shifted");
+    let again = import(
+        &read_log(&shifted_path).expect("read"),
+        None,
+        &settings,
+        &mut |_, _| {},
+    )
+    .expect("import shifted");
     assert_eq!(imported.kept.len(), again.kept.len());
     for (a, b) in imported.set.demos.iter().zip(&again.set.demos) {
         let d = a
@@ -64,7 +69,12 @@ fn a_walk_log_becomes_demonstrations_that_learn_a_skill_meeting_every_criterion(
     // 21 touchdowns: every double support with a known middle and two more after it is a
     // cycle (the first is cut by the log's start, the last two have no two steps after).
     let steps = result.summary.steps;
-    assert_eq!(imported.kept.len(), steps - 2, "skipped: {:?}", imported.skipped);
+    assert_eq!(
+        imported.kept.len(),
+        steps - 2,
+        "skipped: {:?}",
+        imported.skipped
+    );
     let tt = robot.step_time_s;
     for (k, demo) in imported.kept.iter().zip(&imported.set.demos) {
         assert_eq!(demo.t[0], 0.0);
@@ -81,8 +91,14 @@ fn a_walk_log_becomes_demonstrations_that_learn_a_skill_meeting_every_criterion(
             .position(|s| s.t >= k.start_s - 1e-9)
             .expect("sample");
         let (a, b) = (&result.samples[i.saturating_sub(1)], &result.samples[i]);
-        let w = if (b.t - a.t).abs() < 1e-12 { 1.0 } else { (k.start_s - a.t) / (b.t - a.t) };
-        let c: Vec<f64> = (0..3).map(|j| a.eta[j] + w.clamp(0.0, 1.0) * (b.eta[j] - a.eta[j])).collect();
+        let w = if (b.t - a.t).abs() < 1e-12 {
+            1.0
+        } else {
+            (k.start_s - a.t) / (b.t - a.t)
+        };
+        let c: Vec<f64> = (0..3)
+            .map(|j| a.eta[j] + w.clamp(0.0, 1.0) * (b.eta[j] - a.eta[j]))
+            .collect();
         let sign = if k.support == Side::Left { -1.0 } else { 1.0 };
         let expect = [
             c[0] - support.position[0],
@@ -99,7 +115,11 @@ fn a_walk_log_becomes_demonstrations_that_learn_a_skill_meeting_every_criterion(
             );
         }
         // Right support in the canonical frame: the previous (left) foot is at +y.
-        assert!(demo.eta[0][1] > 0.0, "{}: starts between the feet", demo.name);
+        assert!(
+            demo.eta[0][1] > 0.0,
+            "{}: starts between the feet",
+            demo.name
+        );
     }
 
     // Through the files, as `demos import --out` writes them.
@@ -108,14 +128,24 @@ fn a_walk_log_becomes_demonstrations_that_learn_a_skill_meeting_every_criterion(
     let set = DemoSet::load_dir(&set_dir).expect("load set");
     assert_eq!(set.len(), imported.kept.len());
 
-    let skill = Skill::builder(robot.clone()).demos(set).learn().expect("learn");
+    let skill = Skill::builder(robot.clone())
+        .demos(set)
+        .learn()
+        .expect("learn");
     for task in [Task::Task1, Task::Task2] {
         let footholds = task.footholds(&robot);
-        let plan = skill.planner().plan(&PlanRequest::new(footholds)).expect("plan");
+        let plan = skill
+            .planner()
+            .plan(&PlanRequest::new(footholds))
+            .expect("plan");
         for d in &plan.desired {
             let e = plan.eval(d.t);
             let err = (0..3).map(|j| (e[j] - d.eta[j]).abs()).fold(0.0, f64::max);
-            assert!(err < 3e-3, "{task:?}: desired point at t = {} missed by {err}", d.t);
+            assert!(
+                err < 3e-3,
+                "{task:?}: desired point at t = {} missed by {err}",
+                d.t
+            );
         }
         // The last desired point is at rest over the next foothold, at the nominal height.
         let end = plan.eval(plan.duration());

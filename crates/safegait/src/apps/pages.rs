@@ -174,7 +174,9 @@ pub fn plan_page(
                 vec![
                     names[k].to_string(),
                     format!("{:.3}", d.t),
-                    [d.eta[0], d.eta[1], d.eta[2]].map(|v| crate::util::table::fixed(v, 4)).join(", "),
+                    [d.eta[0], d.eta[1], d.eta[2]]
+                        .map(|v| crate::util::table::fixed(v, 4))
+                        .join(", "),
                     e3(e[0]),
                     e3(e[1]),
                     e3(e[2]),

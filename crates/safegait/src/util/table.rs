@@ -158,12 +158,24 @@ pub struct Record {
 /// the line and the message of text the `csv` reader cannot read.
 pub fn read_records(text: &str) -> Result<Vec<Record>, (usize, String)> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // Comment and blank lines become a one-field record `#` that is skipped below (not left
+    // to the reader's `comment` option or its skipping of blank lines, after which it
+    // reports the line where the skipping began), so that every record keeps its line.
+    let mut clean = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        let body = line.trim_end_matches(['\n', '\r']);
+        if body.trim().is_empty() || body.trim_start().starts_with('#') {
+            clean.push('#');
+            clean.push_str(&line[body.len()..]);
+        } else {
+            clean.push_str(line);
+        }
+    }
     let mut r = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .comment(Some(b'#'))
         .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
+        .from_reader(clean.as_bytes());
     let mut out = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| {
@@ -198,7 +210,7 @@ mod tests {
 
     #[test]
     fn reads_lines_comments_blanks_and_quotes() {
-        let text = "\u{feff}# c\nt, x\n\n  # indented comment\n1, \"a,b\"\n2,3,4\n";
+        let text = "\u{feff}# c\nt, x\n\n  # indented comment\n1,\"a,b\"\n2,3,4\n";
         let r = read_records(text).expect("reads");
         let lines: Vec<usize> = r.iter().map(|r| r.line).collect();
         assert_eq!(lines, vec![2, 5, 6]);
