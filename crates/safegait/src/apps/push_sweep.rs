@@ -119,6 +119,8 @@ pub fn thresholds_figure(
             let v = r.largest_survived_ns / mass_kg;
             pts.push((u.x * v, u.y * v));
         }
+        // Around the origin by angle, so that the outline does not cross itself.
+        pts.sort_by(|a, b| a.1.atan2(a.0).total_cmp(&b.1.atan2(b.0)));
         let label = mode.replace('_', " ");
         if pts.len() >= 3 {
             polar.polygon(
