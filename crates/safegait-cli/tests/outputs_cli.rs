@@ -56,7 +56,7 @@ impl Csv {
             .collect();
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
-            .from_reader(text[first.len() + 1..].as_bytes());
+            .from_reader(&text.as_bytes()[first.len() + 1..]);
         let header = r
             .headers()
             .expect("header")

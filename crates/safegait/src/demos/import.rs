@@ -543,7 +543,7 @@ fn from_footsteps(steps: &[Footstep], settings: &ImportSettings, log: &Log) -> V
                 None
             };
             DoubleSupport {
-                middle: cut.is_none().then(|| 0.5 * (s.t + end)),
+                middle: cut.is_none().then_some(0.5 * (s.t + end)),
                 landed: Some(s.side),
                 landed_at: s.position,
                 other_at: prev.map(|p| p.position).unwrap_or(s.position),
