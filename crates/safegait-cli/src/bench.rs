@@ -80,14 +80,22 @@ fn print_series(b: &ReplanBench) {
 pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
-    // The bar counts replans (4 series), then one step each for learning, the
-    // straightforward comparison and the scaling study, weighted by their usual share.
-    let extra = args.replans.max(1) / 2;
-    let total = 4 * args.replans + 3 * extra;
+    // The bar counts in replans (4 series of them); learning, the straightforward
+    // comparison and the scaling study count as the replans their usual time would buy
+    // (measured: a learn ~60 replans, a straightforward request ~240, the scaling study
+    // ~15 learns and 60 replans per point).
+    let learn_w = 60 * args.learns;
+    let sf_w = 240 * args.straightforward;
+    let scale_w = if args.no_scaling {
+        0
+    } else {
+        9 * (15 * 60 + 60 * (args.replans / 5).max(20) / 20)
+    };
+    let total = learn_w + 4 * args.replans + sf_w + scale_w;
     let bar = crate::progress::Bar::new("bench: learning", total);
     let (learn, skill) = bench::bench_learn(&robot, &demos, &LearnConfig::default(), args.learns)?;
     let skill = std::sync::Arc::new(skill);
-    let mut done = extra;
+    let mut done = learn_w;
     bar.set(done, total);
     let mut series = Vec::new();
     for task in [Task::Task1, Task::Task2] {
@@ -112,7 +120,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     bar.set(done, total);
     let sf_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.straightforward, 3);
     let straight = bench::bench_straightforward(&skill, &sf_requests);
-    done += extra;
+    done += sf_w;
     bar.label("bench: scaling");
     bar.set(done, total);
     let scaling = if args.no_scaling {

@@ -11,7 +11,7 @@ use clap::{Args, Subcommand};
 use safegait::Robot;
 use safegait::demos::DemoSet;
 use safegait::demos::import::{ImportSettings, import, read_footsteps, read_log};
-use safegait::demos::preview::{PreviewConfig, generate};
+use safegait::demos::preview::{PreviewConfig, generate_with_progress};
 
 #[derive(Args, Debug)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -81,7 +81,11 @@ pub fn run(args: DemosArgs) -> anyhow::Result<u8> {
     let mut cfg = PreviewConfig::for_robot(&robot);
     cfg.count = args.count;
     cfg.seed = args.seed;
-    let set = generate(&cfg)?;
+    let set = {
+        let bar = crate::progress::Bar::new("demos", args.count);
+        let mut cb = bar.callback();
+        generate_with_progress(&cfg, &mut cb)?
+    };
     let inputs = vec![
         ("command".to_string(), crate::common::command_line()),
         ("robot".into(), robot.name.clone()),

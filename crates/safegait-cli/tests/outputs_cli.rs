@@ -324,7 +324,7 @@ fn walk_log_imports_into_demonstrations_the_planner_learns_from() {
 fn push_sweep_writes_every_trial_and_the_thresholds() {
     let d = tmp("sweep");
     let out = d.join("sweep");
-    ok(&[
+    let run = ok(&[
         "push-sweep",
         "coman-push",
         "--directions",
@@ -334,6 +334,12 @@ fn push_sweep_writes_every_trial_and_the_thresholds() {
         "--out",
         out.to_str().unwrap(),
     ]);
+    // stderr is not a terminal here: no progress bar.
+    assert!(
+        run.stderr.is_empty(),
+        "stderr: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     check_dir(&out);
     let trials = Csv::read(&out.join("trials.csv"));
     let th = Csv::read(&out.join("thresholds.csv"));
@@ -349,4 +355,59 @@ fn push_sweep_writes_every_trial_and_the_thresholds() {
         assert!((best - th.f(r, "largest_survived_Ns")).abs() < 1e-3);
     }
     assert!(out.join("thresholds.svg").exists());
+}
+
+#[test]
+fn a_missed_desired_point_is_named_with_its_axes_and_binding_rows() {
+    // A 15 cm rise: at t = 0 the CoM cannot be at its desired height, because the height
+    // window over the current (higher) foot starts above it.
+    let d = tmp("rise");
+    let f = d.join("rise.toml");
+    std::fs::write(
+        &f,
+        "previous = [0.0, 0.1, 0.0]\ncurrent = [0.25, -0.1, 0.15]\nnext = [0.45, 0.1, 0.15]\nsupport = \"right\"\n",
+    )
+    .unwrap();
+    let out_dir = d.join("out");
+    let out = ok(&[
+        "plan",
+        "--footholds",
+        f.to_str().unwrap(),
+        "--json",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let warnings: Vec<String> = serde_json::from_value(v["warnings"].clone()).unwrap();
+    let w = warnings
+        .iter()
+        .find(|w| w.contains("desired point at t = 0 "))
+        .unwrap_or_else(|| panic!("no warning names t = 0: {warnings:?}"));
+    // Independently: the plan starts at the bottom of Walker2's height window over the
+    // current foot (z in [0.51, 0.71] m above it), 0.15 + 0.51 m.
+    let p = Csv::read(&out_dir.join("plan.csv"));
+    assert!(
+        (p.f(0, "cz") - (0.15 + 0.51)).abs() < 1e-4,
+        "cz(0) = {}",
+        p.f(0, "cz")
+    );
+    // The warning's per-axis errors are the report's, and z is the axis that misses.
+    let e: Vec<f64> = serde_json::from_value(v["desired_point_errors_m"][0].clone()).unwrap();
+    for (axis, val) in ["x", "y", "z"].iter().zip(&e) {
+        assert!(w.contains(&format!("{axis} {val:+.4} m")), "{axis}: {w}");
+    }
+    assert!(e[2].abs() > 3e-3 && e[0].abs() < 3e-3 && e[1].abs() < 3e-3);
+    // The binding rows it lists are active rows within 0.1 s of t = 0, and the height row
+    // over the current foot is one of them.
+    let active: Vec<String> = serde_json::from_value(v["active_constraints"].clone()).unwrap();
+    let listed = w.split("rows binding within 0.1 s: ").nth(1).expect("rows");
+    for row in listed.split("; ") {
+        assert!(active.iter().any(|a| a == row), "{row} is not active");
+        let t: f64 = row
+            .rsplit_once(" at t=")
+            .and_then(|(_, t)| t.trim_end_matches(" s").parse().ok())
+            .expect("time");
+        assert!(t <= 0.1 + 1e-9, "{row}");
+    }
+    assert!(listed.contains("vertical/ds1/z/lower"), "{listed}");
 }

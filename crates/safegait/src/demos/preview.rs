@@ -814,6 +814,14 @@ pub struct DrawnPerturbation {
 
 /// Generate `cfg.count` demonstrations (module docs): same configuration, same bytes.
 pub fn generate(cfg: &PreviewConfig) -> Result<DemoSet, InputError> {
+    generate_with_progress(cfg, &mut |_, _| {})
+}
+
+/// [`generate`], calling `progress(done, total)` before every demonstration and at the end.
+pub fn generate_with_progress(
+    cfg: &PreviewConfig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<DemoSet, InputError> {
     cfg.validate()?;
     let gains = PreviewGains::for_config(cfg)?;
     let p = &cfg.perturb;
@@ -825,6 +833,7 @@ pub fn generate(cfg: &PreviewConfig) -> Result<DemoSet, InputError> {
     let mut demos = Vec::with_capacity(cfg.count);
     let mut drawn_all = Vec::with_capacity(cfg.count);
     for index in 0..cfg.count {
+        progress(index, cfg.count);
         let mut rng = Rng::new(master.next_u64());
         let drawn = DrawnPerturbation {
             step_length_m: cfg.step_length_m
@@ -889,6 +898,7 @@ pub fn generate(cfg: &PreviewConfig) -> Result<DemoSet, InputError> {
             ])
         })
         .collect();
+    progress(cfg.count, cfg.count);
     Ok(DemoSet {
         source_robot: cfg.robot_name.clone(),
         step_time_s: big_t,
