@@ -80,15 +80,25 @@ fn plan_out_writes_every_file_and_they_parse() {
     }
     let plan = std::fs::read_to_string(dir.join("plan.csv")).unwrap();
     let mut lines = plan.lines();
+    // A units line, then the header: the first columns as they always were (t, eta, DCM,
+    // CoP, phase), the new ones after them.
+    let units = lines.next().unwrap();
+    assert!(units.starts_with("# units: t s, cx m,"), "{units}");
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 1 + 9 + 4 + 1);
+    assert_eq!(units.split(", ").count(), header.len());
     assert_eq!(header[0], "t");
-    assert_eq!(*header.last().unwrap(), "phase");
+    assert_eq!(header[1 + 9 + 4], "phase");
+    assert!(header.len() > 1 + 9 + 4 + 1);
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 1401, "1 ms grid over 1.4 s");
     let reference = std::fs::read_to_string(dir.join("reference.csv")).unwrap();
     assert_eq!(
-        reference.lines().next().unwrap().split(',').count(),
+        reference
+            .lines()
+            .find(|l| !l.starts_with('#'))
+            .unwrap()
+            .split(',')
+            .count(),
         1 + 9 + 81
     );
     let _ = std::fs::remove_dir_all(&dir);

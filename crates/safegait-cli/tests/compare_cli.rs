@@ -129,7 +129,8 @@ fn compare_out_writes_the_tables_figures_and_trajectories() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("| Method | Solver |"), "{stdout}");
-    assert!(stdout.contains("wrote 5 files"), "{stdout}");
+    // compare.md, compare.json, compare.csv, trajectories.csv, two figures, index.html.
+    assert!(stdout.contains("wrote 7 files"), "{stdout}");
     let md = std::fs::read_to_string(dir.join("compare.md")).expect("compare.md");
     for label in [
         "| vanilla LMPC [43] | QP |",
@@ -157,12 +158,13 @@ fn compare_out_writes_the_tables_figures_and_trajectories() {
     let fig11 = std::fs::read_to_string(dir.join("fig11_dcm.svg")).expect("svg");
     assert!(fig11.contains("desired DCM"));
     let csv = std::fs::read_to_string(dir.join("trajectories.csv")).expect("csv");
-    let header = csv.lines().next().expect("header");
+    let header = csv.lines().find(|l| !l.starts_with('#')).expect("header");
     for key in METHODS {
         assert!(header.contains(&format!("{key}_dcm_y")), "{header}");
     }
-    // 1 ms grid over [0, 2T] plus the header.
-    assert_eq!(csv.lines().count(), 1 + 1401);
+    // 1 ms grid over [0, 2T] plus the units line and the header.
+    assert!(csv.starts_with("# units: t s,"));
+    assert_eq!(csv.lines().count(), 2 + 1401);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -81,7 +81,10 @@ fn walk_out_writes_trajectory_and_plots_reproducibly() {
         assert!(out.status.success(), "{}", stderr(&out));
     }
     let header = std::fs::read_to_string(a.join("trajectory.csv")).expect("trajectory.csv");
-    let first = header.lines().next().expect("header");
+    let first = header
+        .lines()
+        .find(|l| !l.starts_with('#'))
+        .expect("header");
     for col in [
         "t",
         "cx",
