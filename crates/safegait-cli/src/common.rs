@@ -130,3 +130,35 @@ pub fn override_flags(mut e: safegait::InputError) -> safegait::InputError {
     }
     e
 }
+
+/// The files of `out` (and `index.html`, written last) with what each holds, from `known`
+/// (`(name, description)`); unknown names get an empty description.
+pub fn describe(
+    out: &safegait::apps::output::OutputSet,
+    known: &[(&str, &str)],
+) -> Vec<(String, String)> {
+    let mut names: Vec<String> = out.names().iter().map(|s| s.to_string()).collect();
+    if !names.iter().any(|n| n == "index.html") {
+        names.push("index.html".into());
+    }
+    names
+        .into_iter()
+        .map(|n| {
+            let d = known
+                .iter()
+                .find(|(k, _)| *k == n)
+                .map(|(_, d)| d.to_string())
+                .unwrap_or_default();
+            (n, d)
+        })
+        .collect()
+}
+
+/// The command line as the user would type it (`safegait` and the arguments), for reports:
+/// the same command gives the same page wherever the binary is.
+pub fn command_line() -> String {
+    std::iter::once("safegait".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}

@@ -138,10 +138,19 @@ pub enum Warning {
         /// Rounds run.
         rounds: usize,
     },
-    /// A desired point is missed by more than 3 mm.
+    /// A desired point is missed by more than the tolerance: which point, its time, the
+    /// error per axis and the active rows that bind near that time.
     DesiredPointMissed {
-        /// The largest error (m).
-        error_m: f64,
+        /// Which point: 0, 1, 2, 3 for t = 0, T/2, T, 2T.
+        point: usize,
+        /// Its time (s).
+        t_s: f64,
+        /// Achieved minus desired position per axis (m).
+        error_m: [f64; 3],
+        /// The tolerance it is missed by more than (m).
+        tol_m: f64,
+        /// Up to four active rows nearest in time, nearest first.
+        nearest: [Option<Label>; NEAREST_ROWS],
     },
     /// The plan does not end at rest (`|dc(2T)| > 1 mm/s`).
     NotAtRest {
@@ -162,8 +171,49 @@ impl fmt::Display for Warning {
                 f,
                 "row generation stopped after {rounds} rounds without converging"
             ),
-            Warning::DesiredPointMissed { error_m } => {
-                write!(f, "a desired point is missed by {error_m:.4} m (> 3 mm)")
+            Warning::DesiredPointMissed {
+                point,
+                t_s,
+                error_m: e,
+                tol_m,
+                ref nearest,
+            } => {
+                let norm = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                write!(
+                    f,
+                    "the desired point at {} (t = {t_s:.3} s) is missed by {norm:.4} m (> {:.0} mm): error x {:+.4} m, y {:+.4} m, z {:+.4} m; ",
+                    DESIRED_POINT_NAMES[point.min(3)],
+                    tol_m * 1e3,
+                    e[0],
+                    e[1],
+                    e[2]
+                )?;
+                let rows = || nearest.iter().flatten();
+                let within = |l: &&Label| (l.t - t_s).abs() <= BINDING_WINDOW_S;
+                let write_rows =
+                    |f: &mut fmt::Formatter<'_>, ls: &mut dyn Iterator<Item = &Label>| {
+                        for (i, l) in ls.enumerate() {
+                            if i > 0 {
+                                f.write_str("; ")?;
+                            }
+                            write!(f, "{l}")?;
+                        }
+                        Ok(())
+                    };
+                if rows().any(|l| within(&l)) {
+                    write!(f, "rows binding within {BINDING_WINDOW_S} s: ")?;
+                    write_rows(f, &mut rows().filter(within))
+                } else if rows().next().is_some() {
+                    write!(
+                        f,
+                        "no row binds within {BINDING_WINDOW_S} s; the nearest active rows: "
+                    )?;
+                    write_rows(f, &mut rows().take(3))
+                } else {
+                    f.write_str(
+                        "no row is active: the GMR reference itself does not reach the point",
+                    )
+                }
             }
             Warning::NotAtRest { speed_mps } => write!(
                 f,
@@ -341,5 +391,58 @@ impl fmt::Display for PlanReport {
             writeln!(f, "warning: {w}")?;
         }
         Ok(())
+    }
+}
+
+/// Names of the four desired points of Section VI, in order.
+pub const DESIRED_POINT_NAMES: [&str; 4] = ["t = 0", "t = T/2", "t = T", "t = 2T"];
+
+/// Rows within this time of a desired point count as binding at that point (s).
+const BINDING_WINDOW_S: f64 = 0.1;
+
+/// Active rows a desired-point warning names.
+pub const NEAREST_ROWS: usize = 4;
+
+/// Push one warning per desired point missed by more than `tol` (m): which point (t = 0,
+/// T/2, T or 2T) and its time, the error per axis, and the active rows nearest in time
+/// (named as binding when within 0.1 s). Allocates nothing beyond the warnings' capacity.
+pub fn push_desired_point_warnings(
+    out: &mut Vec<Warning>,
+    errors: &[[f64; 3]; 4],
+    times: [f64; 4],
+    active: &[Label],
+    tol: f64,
+) {
+    for k in 0..4 {
+        let e = errors[k];
+        if e.iter().fold(0.0f64, |a, v| a.max(v.abs())) <= tol {
+            continue;
+        }
+        let t = times[k];
+        // The NEAREST_ROWS active rows nearest in time, by insertion into a small array
+        // (ties keep the solver's order).
+        let mut nearest: [Option<Label>; NEAREST_ROWS] = [None; NEAREST_ROWS];
+        for l in active {
+            let mut cand = *l;
+            for slot in nearest.iter_mut() {
+                match slot {
+                    None => {
+                        *slot = Some(cand);
+                        break;
+                    }
+                    Some(s) if (cand.t - t).abs() < (s.t - t).abs() => {
+                        std::mem::swap(s, &mut cand);
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        out.push(Warning::DesiredPointMissed {
+            point: k,
+            t_s: t,
+            error_m: e,
+            tol_m: tol,
+            nearest,
+        });
     }
 }
