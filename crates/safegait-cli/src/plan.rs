@@ -9,7 +9,6 @@ use safegait::apps::output::{
 use safegait::baselines::Method;
 use safegait::plan::{Plan, PlanError, PlanRequest};
 use safegait::{Footholds, Task};
-use serde_json::json;
 
 use crate::EXIT_UNSAFE;
 use crate::common::SkillArgs;
@@ -82,10 +81,11 @@ pub fn run(args: PlanArgs) -> anyhow::Result<u8> {
             return Err(e);
         }
     };
-    let mut report_json = plan_json(&plan, task, &robot.name);
-    if let Some(obj) = report_json.as_object_mut() {
-        obj.insert("initial_state".into(), initial_state_json(&plan, &args));
-    }
+    let state_source = args
+        .state
+        .as_ref()
+        .map(|p| format!("state file {}", p.display()));
+    let report_json = plan_json(&plan, task, &robot.name, state_source.as_deref());
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report_json)?);
     } else {
@@ -168,24 +168,6 @@ const FILES: [(&str, &str); 11] = [
     ("summary.svg", "the main panels on one page"),
     ("index.html", "this page"),
 ];
-
-/// The state the plan starts from (world frame) and where it came from.
-fn initial_state_json(plan: &Plan, args: &PlanArgs) -> serde_json::Value {
-    let e = plan
-        .samples
-        .first()
-        .copied()
-        .unwrap_or_else(safegait::model::Eta::zeros);
-    json!({
-        "source": match &args.state {
-            Some(p) => format!("state file {}", p.display()),
-            None => "the first desired point (t = 0)".to_string(),
-        },
-        "c": [e[0], e[1], e[2]],
-        "dc": [e[3], e[4], e[5]],
-        "ddc": [e[6], e[7], e[8]],
-    })
-}
 
 /// The inputs and settings shown on the page.
 fn page_inputs(

@@ -123,6 +123,7 @@ impl PyPlanner {
         request: PlanRequest,
         task: Option<Task>,
     ) -> PyResult<PyPlan> {
+        let from_state = request.initial_state.is_some();
         let result = py
             .detach(|| {
                 guarded(|| {
@@ -139,10 +140,10 @@ impl PyPlanner {
             .map_err(panic_error)?;
         let robot = self.skill.robot().name.clone();
         match result {
-            Ok(plan) => Ok(PyPlan::new(plan, task, robot)),
+            Ok(plan) => Ok(PyPlan::new(plan, task, robot, from_state)),
             Err(e) => {
                 let wrap = |plan: Plan| -> PyResult<Py<PyAny>> {
-                    Ok(Py::new(py, PyPlan::new(plan, task, robot.clone()))?.into_any())
+                    Ok(Py::new(py, PyPlan::new(plan, task, robot.clone(), from_state))?.into_any())
                 };
                 let report = |p: &Bound<'_, PyAny>| -> PyResult<Py<PyAny>> {
                     p.cast::<PyPlan>()?.get().report(py)
@@ -236,20 +237,26 @@ pub struct PyPlan {
     inner: Plan,
     task: Option<Task>,
     robot: String,
+    /// True when the plan starts from a state passed to `planner.plan(state=...)`.
+    from_state: bool,
 }
 
 impl PyPlan {
-    fn new(plan: Plan, task: Option<Task>, robot: String) -> Self {
+    fn new(plan: Plan, task: Option<Task>, robot: String, from_state: bool) -> Self {
         PyPlan {
             inner: plan,
             task,
             robot,
+            from_state,
         }
     }
 
     /// The report dict (as `safegait plan --json`).
     pub fn report(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let v = safegait::apps::output::plan_json(&self.inner, self.task, &self.robot);
+        let source = self
+            .from_state
+            .then_some("the state passed to planner.plan");
+        let v = safegait::apps::output::plan_json(&self.inner, self.task, &self.robot, source);
         json_to_py(py, &v)
     }
 }

@@ -232,7 +232,7 @@ def test_swings_from_flags_closing_step() -> None:
 
 def _read_csv(path: Path) -> tuple[list[str], list[dict[str, str]]]:
     with open(path) as f:
-        r = csv.DictReader(f)
+        r = csv.DictReader(line for line in f if not line.startswith("#"))
         return list(r.fieldnames or []), list(r)
 
 

@@ -15,8 +15,9 @@ ETA = ["cx", "cy", "cz", "dcx", "dcy", "dcz", "ddcx", "ddcy", "ddcz"]
 
 
 def read_plan_csv(path: Path) -> dict[str, list[str]]:
+    # The printed strings, for comparing characters (the units line skipped).
     with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     assert rows, path
     return {k: [r[k] for r in rows] for k in rows[0]}
 

@@ -3,7 +3,6 @@ printed digits."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -15,19 +14,6 @@ from conftest import REPO, assert_same, cli_json
 WALK_TIMING = {"plan_ms", "learn_ms"}
 
 
-def read_csv(path: Path) -> dict[str, np.ndarray]:
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = {}
-    for k in rows[0]:
-        values = [r[k] for r in rows]
-        try:
-            out[k] = np.array([float(v) for v in values])
-        except ValueError:
-            out[k] = np.array(values)
-    return out
-
-
 @pytest.mark.parametrize("scenario,open_loop", [("stairs", False), ("stone", True)])
 def test_walk_equals_cli(cli: Path, tmp_path: Path, scenario: str, open_loop: bool) -> None:
     args = ["walk", scenario, "--json", "--out", str(tmp_path), "--no-plots"]
@@ -37,7 +23,7 @@ def test_walk_equals_cli(cli: Path, tmp_path: Path, scenario: str, open_loop: bo
     result = sg.walk(scenario, open_loop=open_loop)
     assert_same(summary, result.summary, skip=WALK_TIMING)
     assert result.summary["mode"] == ("open_loop" if open_loop else "closed_loop")
-    table = read_csv(tmp_path / "trajectory.csv")
+    table = sg.read_csv(tmp_path / "trajectory.csv")
     tr = result.trajectory
     n = len(table["t"])
     assert tr["t"].shape == (n,) and tr["com"].shape == (n, 3)

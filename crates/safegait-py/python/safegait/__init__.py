@@ -19,7 +19,8 @@ frame x forward, y left, z up.
 
 Also: ``sg.walk("stairs")`` (a multi-step walk in the VHIP simulation, the dict of
 ``safegait walk --json`` and the 1 kHz trajectory) and ``sg.compare("task2")`` (LC-KMP
-against the paper's baselines). Errors are exceptions with typed fields: ``InputError``
+against the paper's baselines). ``sg.read_csv(path)`` reads any CSV file safegait writes
+into a dict of NumPy arrays. Errors are exceptions with typed fields: ``InputError``
 (``file``, ``line``, ``field``), ``InfeasibleError`` (``step``, ``phase``, ``t_s``,
 ``family``, ``binding``), ``UnsafePlanError`` (``plan``, ``report``), all ``SafegaitError``.
 Learning, planning and walking release the GIL; a ``Skill`` may be shared between threads.
@@ -88,6 +89,7 @@ from ._core import (  # noqa: E402
     compare,
     walk,
 )
+from .csvfiles import read_csv, read_units  # noqa: E402
 
 __all__ = [
     "BUILTIN_ROBOTS",
@@ -108,5 +110,7 @@ __all__ = [
     "WalkResult",
     "__version__",
     "compare",
+    "read_csv",
+    "read_units",
     "walk",
 ]

@@ -36,8 +36,14 @@ fn paper_json(task: Option<Task>) -> serde_json::Value {
 /// The JSON report of `safegait plan --json` (and `report.json`): the plan's
 /// [`PlanReport`](crate::plan::PlanReport) with the robot's name, the task (`task1`,
 /// `task2` or null), the footholds and support side, and the paper's numbers for the task.
-/// The Python package's `plan.report` is this object.
-pub fn plan_json(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Value {
+/// The Python package's `plan.report` is this object. `state_source` says where the
+/// initial state came from (`None`: the first desired point, the planner's default).
+pub fn plan_json(
+    plan: &Plan,
+    task: Option<Task>,
+    robot: &str,
+    state_source: Option<&str>,
+) -> serde_json::Value {
     let mut v = serde_json::to_value(&plan.report).unwrap_or(serde_json::Value::Null);
     if let Some(obj) = v.as_object_mut() {
         let f = &plan.footholds;
@@ -53,8 +59,27 @@ pub fn plan_json(plan: &Plan, task: Option<Task>, robot: &str) -> serde_json::Va
             }),
         );
         obj.insert("paper".into(), paper_json(task));
+        obj.insert(
+            "initial_state".into(),
+            initial_state_json(plan, state_source),
+        );
     }
     v
+}
+
+/// The state the plan starts from (world frame, `c`, `dc`, `ddc`) and where it came from.
+fn initial_state_json(plan: &Plan, state_source: Option<&str>) -> serde_json::Value {
+    let e = plan
+        .samples
+        .first()
+        .copied()
+        .unwrap_or_else(crate::model::Eta::zeros);
+    json!({
+        "source": state_source.unwrap_or("the first desired point (t = 0)"),
+        "c": [e[0], e[1], e[2]],
+        "dc": [e[3], e[4], e[5]],
+        "ddc": [e[6], e[7], e[8]],
+    })
 }
 
 /// `plan.csv`: the plan on its dense 1 ms grid — t, the 9 of eta, the true DCM x/y (eq. 9

@@ -12,7 +12,6 @@ cycle start.
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import subprocess
@@ -23,6 +22,8 @@ from typing import Protocol, Sequence
 
 import numpy as np
 from scipy.signal import savgol_filter
+
+from ..csvfiles import read_csv
 
 Foothold = tuple[float, float, float, str]
 
@@ -171,16 +172,10 @@ class CliWalkPlanSource:
     def _load(self) -> None:
         assert self.out_dir is not None
         self.walk = json.loads((self.out_dir / "walk.json").read_text())
-        with open(self.out_dir / "trajectory.csv") as f:
-            reader = csv.reader(f)
-            header = next(reader)
-            rows = list(reader)
-        col = {name: i for i, name in enumerate(header)}
-        self.columns = header
-        num = [c for c in header if c != "phase"]
-        arr = np.array([[float(r[col[c]]) for c in num] for r in rows])
-        self._data = {c: arr[:, i] for i, c in enumerate(num)}
-        self._phase = [r[col["phase"]] for r in rows]
+        table = read_csv(self.out_dir / "trajectory.csv")
+        self.columns = list(table)
+        self._data = {c: v.astype(np.float64) for c, v in table.items() if c != "phase"}
+        self._phase = [str(p) for p in table["phase"]]
         self.t = self._data["t"]
         self.dt = float(self.t[1] - self.t[0])
         ref = np.stack([self._data[f"ref_c{a}"] for a in "xyz"], axis=1)
@@ -196,10 +191,11 @@ class CliWalkPlanSource:
             if i == 0 or self._data["cycle"][i] != self._data["cycle"][i - 1]
         ]
         self._footholds: list[Foothold] = []
-        with open(self.out_dir / "footsteps.csv") as f:
-            for r in csv.DictReader(f):
-                if int(r["taken"]) == 1:
-                    self._footholds.append((float(r["x"]), float(r["y"]), float(r["z"]), r["side"]))
+        steps = read_csv(self.out_dir / "footsteps.csv")
+        for k in range(len(steps["x"])):
+            if bool(steps["taken"][k]):
+                p = (float(steps["x"][k]), float(steps["y"][k]), float(steps["z"][k]))
+                self._footholds.append((*p, str(steps["side"][k])))
 
     # --- PlanSource -------------------------------------------------------------------
     def footholds(self) -> list[Foothold]:
