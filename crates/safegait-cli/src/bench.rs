@@ -11,6 +11,10 @@ pub struct BenchArgs {
     /// Replans per series (the first few warm the caches and are included).
     #[arg(long, default_value_t = 500)]
     pub replans: usize,
+    /// Warm Task 2 replans of the control-loop series (one plan reused by every replan):
+    /// median, p99, p99.9, max and heap allocations per replan.
+    #[arg(long, default_value_t = 10_000)]
+    pub loop_replans: usize,
     /// Learns per measurement of the learning time.
     #[arg(long, default_value_t = 10)]
     pub learns: usize,
@@ -80,22 +84,61 @@ fn print_series(b: &ReplanBench) {
 pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
+    // The bar counts in replans (4 series of them); learning, the straightforward
+    // comparison and the scaling study count as the replans their usual time would buy
+    // (measured: a learn ~60 replans, a straightforward request ~240, the scaling study
+    // ~15 learns and 60 replans per point).
+    let learn_w = 60 * args.learns;
+    let sf_w = 240 * args.straightforward;
+    let scale_w = if args.no_scaling {
+        0
+    } else {
+        9 * (15 * 60 + 60 * (args.replans / 5).max(20) / 20)
+    };
+    let total = learn_w + 4 * args.replans + sf_w + scale_w;
+    let bar = crate::progress::Bar::new("bench: learning", total);
     let (learn, skill) = bench::bench_learn(&robot, &demos, &LearnConfig::default(), args.learns)?;
     let skill = std::sync::Arc::new(skill);
+    let mut done = learn_w;
+    bar.set(done, total);
     let mut series = Vec::new();
     for task in [Task::Task1, Task::Task2] {
         let requests = bench::replan_requests(&robot, &skill, task, args.replans, 1);
         for warm in [true, false] {
-            series.push(bench::bench_replans(&skill, task, &requests, warm));
+            bar.label(&format!(
+                "bench: {} {}",
+                task.name(),
+                if warm { "warm" } else { "cold" }
+            ));
+            series.push(bench::bench_replans_with_progress(
+                &skill,
+                task,
+                &requests,
+                warm,
+                &mut |k, _| bar.set(done + k, total),
+            ));
+            done += requests.len();
         }
     }
+    bar.label("bench: control loop");
+    bar.set(done, total);
+    let loop_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.loop_replans, 11);
+    let counter = crate::alloc_count::allocations;
+    let control_loop =
+        bench::bench_control_loop(&skill, Task::Task2, &loop_requests, Some(&counter));
+    bar.label("bench: straightforward");
+    bar.set(done, total);
     let sf_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.straightforward, 3);
     let straight = bench::bench_straightforward(&skill, &sf_requests);
+    done += sf_w;
+    bar.label("bench: scaling");
+    bar.set(done, total);
     let scaling = if args.no_scaling {
         Vec::new()
     } else {
         bench::bench_scaling(&robot, (args.replans / 5).max(20), args.learns.min(5))?
     };
+    drop(bar);
     let grid: Vec<&bench::ScalingPoint> =
         scaling.iter().filter(|p| p.demonstrations == 4).collect();
     let demo: Vec<&bench::ScalingPoint> = scaling
@@ -121,6 +164,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
         let v = json!({
             "machine": machine(),
             "replan_ms": task2_warm.as_ref().map(|b| b.replan_ms),
+            "control_loop": control_loop,
+            "allocations_per_replan": control_loop.allocations_per_replan,
             "learn_ms": learn.whole,
             "learn_stages_ms": learn,
             "straightforward": straight,
@@ -153,6 +198,20 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     for b in &series {
         print_series(b);
     }
+    let l = &control_loop;
+    outln!(
+        "\ncontrol loop: {} warm {} replans into one plan ({} failed verification): median {:.3} ms, p99 {:.3} ms, p99.9 {:.3} ms, max {:.3} ms; heap allocations per replan after the first: {} (most in one: {}; first: {})",
+        l.replans,
+        l.task,
+        l.failures,
+        l.replan_ms.median,
+        l.replan_ms.p99,
+        l.replan_ms.p999,
+        l.replan_ms.max,
+        l.allocations_per_replan.unwrap_or(f64::NAN),
+        l.allocations_max.unwrap_or(0),
+        l.allocations_first.unwrap_or(0)
+    );
     if let Some(w) = &task2_warm {
         outln!(
             "\nstraightforward path (Task 2, every row at every 1 ms time = {} rows, cold active set), {} requests: median {:.1} ms ({:.0}x the warm fast path); fast vs straightforward: max CoM difference {:.2e} m, {} requests with a different active set",
