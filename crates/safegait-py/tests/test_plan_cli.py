@@ -44,7 +44,8 @@ def check_samples_equal_csv(plan: sg.Plan, table: dict[str, list[str]]) -> None:
         # plan.csv rounds to `digits` decimals: the values agree to half its last digit
         # (and 1e-12 of arithmetic) and print to the same characters.
         assert np.max(np.abs(values - printed)) <= 0.5 * 10.0**-digits + 1e-12, name
-        ours = [f"{v:.{digits}f}" for v in values]
+        # The house format writes a value that rounds to zero without its sign.
+        ours = [f"{v:.{digits}f}".replace(f"-{0:.{digits}f}", f"{0:.{digits}f}") for v in values]
         assert ours == table[name], name
     assert list(s["phase"]) == table["phase"]
 
