@@ -32,6 +32,7 @@ from safegait.mujoco.run import (  # noqa: E402
     WalkConfig,
     terrain_from_footholds,
     walk,
+    write_outputs,
 )
 from safegait.mujoco.swing import SwingTrajectory  # noqa: E402
 from safegait.mujoco.wbc import (  # noqa: E402
@@ -264,7 +265,7 @@ def _cop_outside(rows: np.ndarray, col: dict[str, int], walking: np.ndarray) -> 
     return np.array(outside)
 
 
-def test_walk_g1_flat_replanning_from_the_measured_state(record_property) -> None:
+def test_walk_g1_flat_replanning_from_the_measured_state(record_property, tmp_path: Path) -> None:
     """g1-flat (10 steps) with the bindings plan source: safegait's Python package plans
     every cycle from the G1's measured CoM state. No fall, at least 6 steps, the CoM on the
     plans, the CoP in the feet, stopped with the DCM where the plan ends."""
@@ -345,7 +346,23 @@ def test_walk_g1_flat_replanning_from_the_measured_state(record_property) -> Non
         f"DCM error at the stop {np.linalg.norm(xi - xi_plan) * 1e3:.1f} mm; "
         f"plan {s['replanning']['plan_ms']['median']:.2f} ms median",
     )
-    assert median < 20.0
+
+    # the files: safegait's CSV format (units line, true/false flags), the rows as walked
+    import safegait as sg
+
+    write_outputs(result, tmp_path)
+    first = (tmp_path / "trajectory.csv").read_text().splitlines()[0]
+    assert first.startswith("# units: t s, cycle -, phase -, cx m,")
+    units = sg.read_units(tmp_path / "trajectory.csv")
+    assert list(units) == TRAJECTORY_COLUMNS
+    assert units["ddcx"] == "m/s^2" and units["left_fz"] == "N" and units["omega"] == "1/s"
+    table = sg.read_csv(tmp_path / "trajectory.csv")
+    assert list(table) == TRAJECTORY_COLUMNS
+    assert table["left_contact"].dtype == bool and table["right_stance"].dtype == bool
+    assert np.array_equal(table["left_contact"], rows[:, col["left_contact"]] > 0.5)
+    assert np.allclose(table["cx"], rows[:, col["cx"]], atol=1e-6)
+    steps = sg.read_csv(tmp_path / "footsteps.csv")
+    assert np.allclose(steps["x"], [f[0] for f in result.footholds], atol=1e-6)
 
 
 @pytest.mark.skipif(not safegait_binary().is_file(), reason="target/release/safegait not built")

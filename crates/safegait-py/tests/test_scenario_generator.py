@@ -17,8 +17,9 @@ G1_PUSH = str(REPO / "scenarios" / "g1-push.toml")
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:
+    """A CSV file's records, past its units line (any line starting with #)."""
     with path.open(newline="") as f:
-        return list(csv.DictReader(f))
+        return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
 
 def test_scenario_is_what_the_cli_walks(cli: Path, tmp_path: Path) -> None:

@@ -540,10 +540,38 @@ def _json_default(o: object) -> object:
     raise TypeError(f"not JSON serializable: {type(o).__name__}")
 
 
+def _unit(name: str) -> str:
+    """The unit of a trajectory.csv column, as in the units line of safegait's files."""
+    if name in ("cycle", "phase", "qp_status") or name.endswith(("_contact", "_stance")):
+        return "-"
+    if name == "t":
+        return "s"
+    if name == "omega":
+        return "1/s"
+    if name.startswith(("ddc", "ref_ddc")):
+        return "m/s^2"
+    if name.startswith(("dc", "ref_dc")) and not name.startswith("dcm"):
+        return "m/s"
+    if name.endswith("_fz"):
+        return "N"
+    if name.endswith("_deg"):
+        return "deg"
+    if name.endswith("_ms"):
+        return "ms"
+    return "m"
+
+
+def units_line(names: list[str] | tuple[str, ...], units: dict[str, str] | None = None) -> str:
+    """`# units: t s, cx m, ...` (the first line of every CSV file safegait writes)."""
+    units = units or {}
+    return "# units: " + ", ".join(f"{n} {units.get(n) or _unit(n)}" for n in names) + "\n"
+
+
 def write_outputs(result: WalkResult, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     cols = TRAJECTORY_COLUMNS
     with open(out / "trajectory.csv", "w") as f:
+        f.write(units_line(cols))
         f.write(",".join(cols) + "\n")
         for k, row in enumerate(result.rows):
             parts = []
@@ -552,16 +580,20 @@ def write_outputs(result: WalkResult, out: Path) -> None:
                     parts.append(result.phases[k])
                 elif name == "qp_status":
                     parts.append(result.qp_status[k])
-                elif name in ("cycle",) or name.endswith("_contact") or name.endswith("_stance"):
+                elif name == "cycle":
                     parts.append(str(int(v)))
+                elif name.endswith("_contact") or name.endswith("_stance"):
+                    parts.append("true" if v else "false")
                 elif name == "t":
                     parts.append(f"{v:.3f}")
                 elif np.isnan(v):
                     parts.append("")
                 else:
-                    parts.append(f"{v:.6f}")
+                    # as safegait writes it: a value that rounds to zero has no sign
+                    parts.append(f"{v:.6f}".replace("-0.000000", "0.000000"))
             f.write(",".join(parts) + "\n")
     with open(out / "footsteps.csv", "w") as f:
+        f.write(units_line(("index", "x", "y", "z", "side"), {"index": "-", "side": "-"}))
         f.write("index,x,y,z,side\n")
         for i, (x, y, z, s) in enumerate(result.footholds):
             f.write(f"{i},{x:.6f},{y:.6f},{z:.6f},{s}\n")
