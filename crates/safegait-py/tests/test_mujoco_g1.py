@@ -361,6 +361,10 @@ def test_walk_g1_flat_replanning_from_the_measured_state(record_property, tmp_pa
     assert table["left_contact"].dtype == bool and table["right_stance"].dtype == bool
     assert np.array_equal(table["left_contact"], rows[:, col["left_contact"]] > 0.5)
     assert np.allclose(table["cx"], rows[:, col["cx"]], atol=1e-6)
+    # the CoP's distance is empty (NaN) on the ticks without a contact force
+    gone = np.isnan(rows[:, col["cop_outside_m"]])
+    assert table["cop_outside_m"].dtype == np.float64 and gone.any()
+    assert np.array_equal(np.isnan(table["cop_outside_m"]), gone)
     steps = sg.read_csv(tmp_path / "footsteps.csv")
     assert np.allclose(steps["x"], [f[0] for f in result.footholds], atol=1e-6)
 

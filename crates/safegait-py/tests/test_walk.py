@@ -91,3 +91,23 @@ def test_walk_with_a_baseline_generator(cli: Path) -> None:
     with pytest.raises(sg.InputError) as info:
         sg.walk("stone", generator="nope")
     assert info.value.field == "generator"
+
+
+def test_read_csv_columns(tmp_path: Path) -> None:
+    """sg.read_csv: the units line skipped, flags as bool, numbers as float64 with an empty
+    field as NaN, text as str; sg.read_units the unit per column."""
+    p = tmp_path / "x.csv"
+    p.write_text(
+        "# units: t s, flag -, value m, name -, blank -\n"
+        "t,flag,value,name,blank\n"
+        "0.000,true,1.5,left,\n"
+        "0.001,false,,right,\n"
+    )
+    t = sg.read_csv(p)
+    assert list(t) == ["t", "flag", "value", "name", "blank"]
+    assert t["flag"].dtype == np.bool_ and list(t["flag"]) == [True, False]
+    assert t["value"].dtype == np.float64
+    assert t["value"][0] == 1.5 and np.isnan(t["value"][1])
+    assert list(t["name"]) == ["left", "right"]
+    assert list(t["blank"]) == ["", ""]
+    assert sg.read_units(p) == {"t": "s", "flag": "-", "value": "m", "name": "-", "blank": "-"}

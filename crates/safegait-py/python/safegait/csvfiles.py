@@ -23,7 +23,10 @@ def _column(values: list[str]) -> np.ndarray:
     if values and all(v in ("true", "false") for v in values):
         return np.array([v == "true" for v in values], dtype=bool)
     try:
-        return np.array([float(v) for v in values], dtype=np.float64)
+        # an empty field of a numeric column is a missing value (NaN)
+        if not any(values):
+            raise ValueError
+        return np.array([float(v) if v else np.nan for v in values], dtype=np.float64)
     except ValueError:
         return np.array(values, dtype=str)
 
@@ -34,7 +37,8 @@ def read_csv(path: PathLike) -> dict[str, np.ndarray]:
     Comment lines (the units line, any line starting with ``#``) are skipped, so files
     with and without the units line read the same. A column whose every value is
     ``true``/``false`` becomes a ``bool`` array, one whose every value parses as a number
-    a ``float64`` array, any other a ``str`` array.
+    a ``float64`` array (an empty field, a value that is missing, as NaN), any other a
+    ``str`` array.
     """
     with open(path, newline="") as f:
         lines = [line for line in f if not line.lstrip().startswith("#")]
