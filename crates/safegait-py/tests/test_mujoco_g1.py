@@ -265,7 +265,9 @@ def _cop_outside(rows: np.ndarray, col: dict[str, int], walking: np.ndarray) -> 
     return np.array(outside)
 
 
-def test_walk_g1_flat_replanning_from_the_measured_state(record_property, tmp_path: Path) -> None:
+def test_walk_g1_flat_replanning_from_the_measured_state(
+    g1, record_property, tmp_path: Path
+) -> None:
     """g1-flat (10 steps) with the bindings plan source: safegait's Python package plans
     every cycle from the G1's measured CoM state. No fall, at least 6 steps, the CoM on the
     plans, the CoP in the feet, stopped with the DCM where the plan ends."""
@@ -313,11 +315,18 @@ def test_walk_g1_flat_replanning_from_the_measured_state(record_property, tmp_pa
     assert c_meas[-1, 0] == pytest.approx(ref[-1, 0], abs=0.02)
     assert c_meas[-1, 0] > 0.9
 
+    # The measured contact forces are the ones that moved the robot: by Newton, their
+    # vertical sum is m (g + ddcz) on every tick (ddcz from the CoM velocity J_com v).
+    mass = float(g1.model.body_mass.sum())
+    fz = rows[walking, col["left_fz"]] + rows[walking, col["right_fz"]]
+    newton = mass * (G + rows[walking, col["ddcz"]])
+    assert np.max(np.abs(fz - newton)) < 0.02 * mass * G
+
     # CoP from the contact forces inside the foot patches of the feet in contact
     outside = _cop_outside(rows, col, walking)
     assert len(outside) > 0.9 * walking.sum()
     assert np.percentile(outside, 99.5) < 0.005
-    assert outside.max() < 0.03
+    assert outside.max() < 0.01
 
     # stopped: CoM speed, both feet down, DCM inside the support polygon at the end
     speed = np.linalg.norm(rows[:, col["dcx"] : col["dcx"] + 3], axis=1)

@@ -1,8 +1,9 @@
 """The walk loop: the G1 in MuJoCo walks a safegait plan; CSV and JSON outputs.
 
-Per 1 ms tick: `mj_step1` (kinematics, inertia, bias forces, contacts of the current
-state), measurements (CoM, contact forces, CoP, DCM), the contact state machine, the
-plan's reference, the whole-body QP, torques to the actuators, `mj_step2` (integration).
+Per 1 ms tick: the contact forces of the last step (CoP, per-foot loads), `mj_step1`
+(kinematics, inertia, bias forces, contacts of the current state), measurements (CoM,
+DCM), the contact state machine, the plan's reference, the whole-body QP, torques to the
+actuators, `mj_step2` (constraint forces and integration).
 """
 
 from __future__ import annotations
@@ -251,8 +252,13 @@ def walk(
     prev_dc = np.zeros(3)
     n_done = 0
     wall0 = time.perf_counter()
+    plane_z = ref0.support.support_z
     for k in range(n_total):
         t = (k - n_pre) * dt
+        # The contact forces of the last step, read before mj_step1: mj_step1 recomputes
+        # the contacts, and MuJoCo's efc_force matches the new contact list only after
+        # mj_step2 (read after mj_step1, a tick whose contact set changed gets stale forces).
+        cm = contact_measure(g1, d, plane_z)
         mujoco.mj_step1(m, d)
         c, dc = wbc.com_state(d)
         # A cycle starts (mid double support): replan from the measured [c, dc, ddc], the
@@ -269,7 +275,7 @@ def walk(
             ref = source.reference(0.0)
             ref = type(ref)(ref.com, np.zeros(3), np.zeros(3), ref.com[:2].copy(), ref.support)
         sup = ref.support
-        cm = contact_measure(g1, d, sup.support_z)
+        plane_z = sup.support_z
         sole = {s: d.site_xpos[g1.sole_site[s]].copy() for s in SIDES}
         if t >= 0.0:
             n_before = len(sm.events)
