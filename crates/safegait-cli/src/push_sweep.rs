@@ -46,6 +46,10 @@ pub struct PushSweepArgs {
     /// Replace the scenario's formulation (safegait or paper).
     #[arg(long, value_name = "NAME")]
     pub formulation: Option<String>,
+    /// Closed loop without push recovery: footholds as the scenario puts them, one replan
+    /// per step cycle (docs/method.md section 15).
+    #[arg(long)]
+    pub no_step_adjustment: bool,
 }
 
 fn bad(field: &str, msg: String) -> anyhow::Error {
@@ -58,8 +62,11 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         demos: None,
         formulation: args.formulation.clone(),
     };
-    let scenario =
+    let mut scenario =
         Scenario::resolve(&args.scenario, &overrides).map_err(crate::common::override_flags)?;
+    if args.no_step_adjustment {
+        scenario.step_adjustment.enabled = false;
+    }
     let mass = scenario.mass_kg.ok_or_else(|| {
         anyhow::Error::new(
             safegait::InputError::field(
@@ -155,6 +162,7 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
                 "open_loop_mps": ns(o).map(|j| j / mass),
                 "closed_loop": c,
                 "open_loop": o,
+                "capture_ceiling_Ns": c.or(o).and_then(|r| r.capture_ceiling_ns),
             }),
         );
     }
@@ -166,6 +174,7 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         "tolerance_Ns": args.tolerance,
         "max_impulse_Ns": args.max_impulse,
         "criterion": "survived = did not fall and stopped on one foot",
+        "step_adjustment": scenario.step_adjustment.enabled,
         "directions": serde_json::Value::Object(dirs),
     });
     if args.json {
@@ -179,7 +188,15 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             time,
             args.tolerance
         );
-        outln!("direction   closed loop          open loop");
+        outln!(
+            "closed loop {} step adjustment; ceiling: analytic N-step capture limit (LIP, docs/method.md section 15)",
+            if scenario.step_adjustment.enabled {
+                "with"
+            } else {
+                "without"
+            }
+        );
+        outln!("direction   closed loop          open loop            ceiling N=1 / 2 / 3 (N s)");
         for &d in &directions {
             let get = |m: Mode| {
                 results
@@ -189,8 +206,14 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
                     .unwrap_or(f64::NAN)
             };
             let (c, o) = (get(Mode::ClosedLoop), get(Mode::OpenLoop));
+            let ceiling = results
+                .iter()
+                .find(|(x, _, _)| *x == d)
+                .and_then(|r| r.2.capture_ceiling_ns)
+                .map(|v| format!("{:.1} / {:.1} / {:.1}", v[0], v[1], v[2]))
+                .unwrap_or_else(|| "-".into());
             outln!(
-                "{:<10}  {:>6.2} N s ({:.3} m/s)  {:>6.2} N s ({:.3} m/s)",
+                "{:<10}  {:>6.2} N s ({:.3} m/s)  {:>6.2} N s ({:.3} m/s)  {ceiling}",
                 d.name(),
                 c,
                 c / mass,

@@ -7,7 +7,9 @@ use clap::Args;
 use safegait::apps::compare_walks::walking_generators;
 use safegait::apps::output::OutputSet;
 use safegait::apps::report::walk_plots::walk_plots;
-use safegait::apps::walk_output::{footsteps_csv, plans_csv, trajectory_csv, walk_json};
+use safegait::apps::walk_output::{
+    adjustments_csv, footsteps_csv, plans_csv, trajectory_csv, walk_json,
+};
 use safegait::baselines::Method;
 use safegait::walk::{GeneratorSet, Mode, Overrides, Scenario, WalkResult, Walker};
 
@@ -45,6 +47,10 @@ pub struct WalkArgs {
     /// lmpc_safe (the baselines of `safegait compare`, named as its JSON keys).
     #[arg(long, default_value = "lc_kmp", value_name = "NAME")]
     pub generator: String,
+    /// Keep every foothold where the scenario puts it and replan only once per step cycle
+    /// (no push detection, no step adjustment; docs/method.md section 15).
+    #[arg(long)]
+    pub no_step_adjustment: bool,
 }
 
 fn print_summary(scenario: &Scenario, r: &WalkResult) {
@@ -124,6 +130,22 @@ fn print_summary(scenario: &Scenario, r: &WalkResult) {
     if let Some(b) = s.brake_time_s {
         outln!("brake                  t = {b:.3} s");
     }
+    for a in &s.step_adjustments {
+        outln!(
+            "step adjustment (cycle {}, t = {:.3} s, {}) foothold {}: {}",
+            a.cycle,
+            a.time_s,
+            a.trigger.replace('_', " "),
+            a.foothold,
+            match a.adjusted {
+                Some(p) => format!(
+                    "({:.3}, {:.3}, {:.3}) -> ({:.3}, {:.3}, {:.3}) m; {}",
+                    a.original[0], a.original[1], a.original[2], p[0], p[1], p[2], a.reason
+                ),
+                None => format!("kept; {}", a.reason),
+            }
+        );
+    }
     for e in &s.replan_events {
         outln!(
             "replan (cycle {}, t = {:.3} s) {}: {}",
@@ -136,7 +158,7 @@ fn print_summary(scenario: &Scenario, r: &WalkResult) {
 }
 
 /// What each file of `walk --out` holds (docs/outputs.md).
-const FILES: [(&str, &str); 9] = [
+const FILES: [(&str, &str); 10] = [
     (
         "trajectory.csv",
         "every 1 ms tick: simulated and planned CoM, DCM and its bounds, CoP, omega, feet and contacts",
@@ -148,6 +170,10 @@ const FILES: [(&str, &str); 9] = [
     (
         "plans.csv",
         "one row per executed plan with its measurements",
+    ),
+    (
+        "adjustments.csv",
+        "every foothold decision of push recovery: original and adjusted foothold, why",
     ),
     ("walk.json", "the measurements (as --json)"),
     ("walk_com.svg", "CoM against time (cf. Figs. 13, 16)"),
@@ -201,8 +227,11 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         .generator
         .parse()
         .map_err(|e| crate::common::as_flag(e, "--generator"))?;
-    let scenario =
+    let mut scenario =
         Scenario::resolve(&args.scenario, &overrides).map_err(crate::common::override_flags)?;
+    if args.no_step_adjustment {
+        scenario.step_adjustment.enabled = false;
+    }
     let mode = if args.open_loop {
         Mode::OpenLoop
     } else {
@@ -224,6 +253,7 @@ pub fn run(args: WalkArgs) -> anyhow::Result<u8> {
         out.add("trajectory.csv", trajectory_csv(&result));
         out.add("footsteps.csv", footsteps_csv(&scenario, &result));
         out.add("plans.csv", plans_csv(&result));
+        out.add("adjustments.csv", adjustments_csv(&result));
         out.add("walk.json", serde_json::to_string_pretty(&report)? + "\n");
         let figures = if args.no_plots {
             Vec::new()

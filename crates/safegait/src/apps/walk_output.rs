@@ -159,6 +159,48 @@ pub fn taken<'a>(scenario: &'a Scenario, result: &WalkResult) -> &'a [Foothold] 
 }
 
 /// `plans.csv`: one row per executed plan (no timings, so that the file is reproducible).
+pub fn adjustments_csv(result: &WalkResult) -> String {
+    let mut cols: Vec<(&str, &str)> = vec![
+        ("cycle", "-"),
+        ("t_s", "s"),
+        ("trigger", "-"),
+        ("foothold", "-"),
+    ];
+    for n in [
+        "original_x",
+        "original_y",
+        "original_z",
+        "adjusted_x",
+        "adjusted_y",
+        "adjusted_z",
+    ] {
+        cols.push((n, "m"));
+    }
+    cols.extend([("adjusted", "-"), ("candidates", "-"), ("reason", "-")]);
+    let mut out = CsvText::new(&cols);
+    for a in &result.summary.step_adjustments {
+        let mut row = vec![
+            Cell::Int(a.cycle as i64),
+            f(a.time_s, 3),
+            s(a.trigger.clone()),
+            Cell::Int(a.foothold as i64),
+        ];
+        row.extend(a.original.iter().map(|v| f(*v, 6)));
+        match a.adjusted {
+            Some(p) => row.extend(p.iter().map(|v| f(*v, 6))),
+            None => row.extend([s(""), s(""), s("")]),
+        }
+        row.extend([
+            Cell::Bool(a.adjusted.is_some()),
+            Cell::Int(a.candidates as i64),
+            s(a.reason.clone()),
+        ]);
+        out.row(&row);
+    }
+    out.finish()
+}
+
+/// `plans.csv`: one row per executed plan.
 pub fn plans_csv(result: &WalkResult) -> String {
     let mut cols: Vec<(&str, &str)> = vec![
         ("cycle", "-"),

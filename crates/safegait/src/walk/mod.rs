@@ -17,6 +17,7 @@
 //!   default, or a baseline, or your own);
 //! - [`horizon`]: one plan per cycle;
 //! - [`runner`]: the tick loop (replanning, pushes, brake, fall and stop);
+//! - [`step_adjust`]: push recovery (replanning inside the step, step adjustment);
 //! - [`sweep`]: the largest push a walk survives (bisection on the impulse).
 
 pub mod footsteps;
@@ -24,6 +25,7 @@ pub mod generators;
 pub mod horizon;
 pub mod runner;
 pub mod scenario;
+pub mod step_adjust;
 pub mod sweep;
 
 pub use footsteps::{Foothold, Segment, StepTiming};
@@ -33,3 +35,4 @@ pub use runner::{
     Mode, ReplanEvent, Sample, WalkError, WalkResult, WalkSummary, Walker, walk, walk_with,
 };
 pub use scenario::{BUILTIN, Overrides, Scenario, SimSettings, StartState};
+pub use step_adjust::{StepAdjustSettings, StepAdjustment, SteppingRegion};

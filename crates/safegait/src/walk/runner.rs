@@ -18,9 +18,13 @@ use crate::sim::fall::{FallReason, StanceInfo, check_fall, is_stopped};
 use crate::sim::push::{Push, PushSize};
 use crate::sim::vhip::{Vhip, VhipInput, VhipState};
 
+use super::footsteps::Foothold;
 use super::generators::GeneratorSet;
 use super::horizon::{CyclePlan, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
+use super::step_adjust::{
+    Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_in_step,
+};
 use crate::plan::{GeneratorError, Outcome};
 
 /// Whether replanning starts from the measured (simulated) state.
@@ -246,6 +250,8 @@ pub struct WalkSummary {
     pub mass_kg: Option<f64>,
     /// Every executed plan.
     pub plan_details: Vec<PlanSummary>,
+    /// Every foothold decision of push recovery ([`super::step_adjust`]).
+    pub step_adjustments: Vec<StepAdjustment>,
 }
 
 /// A finished walk.
@@ -287,6 +293,9 @@ pub struct Walker<'a> {
     samples: Vec<Sample>,
     metrics: Metrics,
     end: Option<(u64, End)>,
+    /// The footholds as the walk uses them (step adjustment moves them).
+    footholds: Vec<Foothold>,
+    recovery: Recovery,
 }
 
 fn distance_outside(iv: Interval, v: f64) -> f64 {
@@ -360,6 +369,8 @@ impl<'a> Walker<'a> {
             samples: Vec::new(),
             metrics: Metrics::default(),
             end: None,
+            footholds: scenario.footholds.clone(),
+            recovery: Recovery::default(),
         };
         w.accept(first);
         Ok(w)
@@ -378,6 +389,41 @@ impl<'a> Walker<'a> {
     /// True once the walk has ended.
     pub fn finished(&self) -> bool {
         self.end.is_some()
+    }
+
+    /// The plan being executed.
+    pub fn active_plan(&self) -> Option<&CyclePlan> {
+        self.plans.last()
+    }
+
+    /// Push recovery is on: closed loop and the scenario's step adjustment enabled.
+    fn adjusting(&self) -> bool {
+        self.mode == Mode::ClosedLoop && self.scenario.step_adjustment.enabled
+    }
+
+    /// Replan inside the step when a push is detected ([`replan_in_step`]).
+    fn maybe_replan_in_step(&mut self) {
+        if !self.adjusting() {
+            return;
+        }
+        let Some(active) = self.plans.last() else {
+            return;
+        };
+        let ctx = PlanContext {
+            generators: self.generators,
+            scenario: self.scenario,
+        };
+        let measured = self.measured_eta();
+        if let Some(p) = replan_in_step(
+            &ctx,
+            &mut self.footholds,
+            active,
+            self.tick,
+            &measured,
+            &mut self.recovery,
+        ) {
+            self.accept(p);
+        }
     }
 
     /// Replace the pushes still to come (those at or after the current time).
@@ -442,17 +488,38 @@ impl<'a> Walker<'a> {
         };
         let final_plan = k + 1 == self.scenario.cycles()
             || self.scenario.brake_time_s.is_some_and(|b| b <= t + 1e-9);
-        match plan_cycle(
-            self.generators,
-            &self.scenario.robot,
-            &self.scenario.formulation.constraints,
-            &self.scenario.footholds,
-            k,
-            Some(state),
-            t,
-            self.tick,
-            final_plan,
-        ) {
+        let planned = if self.adjusting() {
+            let ctx = PlanContext {
+                generators: self.generators,
+                scenario: self.scenario,
+            };
+            plan_adjusted(
+                &ctx,
+                &mut self.footholds,
+                k,
+                Some(state),
+                t,
+                self.tick,
+                final_plan,
+                Criterion::Capturable,
+                "cycle",
+                t,
+                &mut self.recovery,
+            )
+        } else {
+            plan_cycle(
+                self.generators,
+                &self.scenario.robot,
+                &self.scenario.formulation.constraints,
+                &self.footholds,
+                k,
+                Some(state),
+                t,
+                self.tick,
+                final_plan,
+            )
+        };
+        match planned {
             Ok(p) => self.accept(p),
             Err(f) => {
                 self.events.push(ReplanEvent {
@@ -477,6 +544,7 @@ impl<'a> Walker<'a> {
             return false;
         }
         self.maybe_replan();
+        self.maybe_replan_in_step();
         let t = self.time_s();
         while let Some(p) = self.pushes.get(self.next_push) {
             if p.time_s > t + 1e-9 {
@@ -764,6 +832,7 @@ impl<'a> Walker<'a> {
             learn_ms: self.generators.learn_ms(),
             mass_kg: sc.mass_kg,
             plan_details,
+            step_adjustments: self.recovery.adjustments.clone(),
         };
         WalkResult {
             summary,

@@ -11,7 +11,10 @@
 
 use serde::Serialize;
 
+use crate::constraints::geometry::{Foot, Polygon};
 use crate::model::InputError;
+use crate::model::robot::Interval;
+use crate::sim::fall::{StanceInfo, stance_region};
 use crate::sim::push::{Push, PushDirection, PushSize};
 
 use super::generators::GeneratorSet;
@@ -58,6 +61,69 @@ pub struct DirectionSweep {
     pub fails_without_push: bool,
     /// Every trial in order.
     pub trials: Vec<Trial>,
+    /// The analytic N-step capture ceiling (N = 1, 2, 3) of this push ([`capture_ceilings`]).
+    #[serde(rename = "capture_ceiling_Ns")]
+    pub capture_ceiling_ns: Option<[f64; 3]>,
+}
+
+/// The largest impulse in `direction` after which the state is still N-step capturable
+/// (N = 1, 2, 3) for the robot, as the linear inverted pendulum models it (Koolen et al.
+/// 2012; docs/method.md section 15): `J_N = m omega_0 (b_N - xi)` along the push axis, with
+/// `xi` the DCM of the active plan at the push time, `omega_0 = sqrt(g / z_c)` and `b_N`
+/// the bound of the N-step viable capture region of the stance foot
+/// ([`crate::sim::fall::stance_region`] with omega fixed at `omega_0`: CoP anywhere in the
+/// sole, the first step after the time left to the scheduled touchdown, later steps every
+/// `T`, each up to the robot's step limits, lateral limits alternating). `None` without an
+/// active plan or a mass.
+pub fn capture_ceilings(
+    scenario: &Scenario,
+    walker: &Walker<'_>,
+    direction: PushDirection,
+) -> Option<[f64; 3]> {
+    let mass = scenario.mass_kg?;
+    let plan = walker.active_plan()?;
+    let tau = walker.time_s() - plan.start_s;
+    let tt = plan.step_time_s;
+    let td = plan.constraints.phases.touchdown();
+    let f = &plan.footholds;
+    let (center, side, left) = if tau < td {
+        (f.current, f.support, td - tau)
+    } else {
+        (f.next, f.support.other(), tt + td - tau)
+    };
+    let w0 = scenario.robot.omega0();
+    let mut robot = scenario.robot.clone();
+    robot.omega_per_s = Interval::new(w0, w0);
+    let foot = Foot {
+        center,
+        rect_x: robot.foot_x_m,
+        rect_y: robot.foot_y(side),
+    };
+    let support = Polygon::of_foot(&foot);
+    let info = StanceInfo {
+        support: &support,
+        contacts: Vec::new(),
+        stance: foot,
+        stance_side: side,
+        tau: left.max(0.0),
+        step_time: tt,
+    };
+    let xi = plan.dcm(tau, &plan.eval(tau));
+    let u = direction.unit();
+    let axis = if u.x.abs() >= u.y.abs() { 0 } else { 1 };
+    let positive = u[axis] > 0.0;
+    let mut out = [0.0; 3];
+    for (n, o) in out.iter_mut().enumerate() {
+        let r = stance_region(&robot, &info, n + 1)[axis];
+        let room = if positive {
+            r.max - xi[axis]
+        } else {
+            xi[axis] - r.min
+        };
+        // Only the push's component along the axis moves the DCM along it.
+        *o = (mass * w0 * room / u[axis].abs()).max(0.0);
+    }
+    Some(out)
 }
 
 /// The default push time of a sweep: the scenario's first push if it has one, otherwise the
@@ -93,6 +159,7 @@ pub fn sweep_direction(
     quiet.pushes.clear();
     let mut base = Walker::new(&quiet, bank, mode, false)?;
     base.run_until(settings.time_s);
+    let capture_ceiling_ns = capture_ceilings(scenario, &base, direction);
     let mut trials = Vec::new();
     let mut trial = |j: f64, trials: &mut Vec<Trial>| -> bool {
         let mut w = base.clone();
@@ -119,6 +186,7 @@ pub fn sweep_direction(
             smallest_failed_ns: Some(0.0),
             fails_without_push: true,
             trials,
+            capture_ceiling_ns,
         });
     }
     let (mut lo, mut hi) = (0.0, settings.initial_ns.min(settings.max_ns));
@@ -133,6 +201,7 @@ pub fn sweep_direction(
                 smallest_failed_ns: None,
                 fails_without_push: false,
                 trials,
+                capture_ceiling_ns,
             });
         }
         hi = (2.0 * hi).min(settings.max_ns);
@@ -150,5 +219,6 @@ pub fn sweep_direction(
         smallest_failed_ns: Some(hi),
         fails_without_push: false,
         trials,
+        capture_ceiling_ns,
     })
 }

@@ -30,6 +30,25 @@ pub(super) struct ScenarioFile {
     pub(super) brake: Option<BrakeTable>,
     pub(super) controller: Option<ControllerTable>,
     pub(super) simulation: Option<SimulationTable>,
+    pub(super) step_adjustment: Option<StepAdjustTable>,
+    #[serde(default)]
+    pub(super) stepping_regions: Vec<RegionTable>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct StepAdjustTable {
+    pub(super) enabled: Option<bool>,
+    pub(super) dcm_band_m: Option<f64>,
+    pub(super) grid_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RegionTable {
+    pub(super) x_m: [f64; 2],
+    pub(super) y_m: [f64; 2],
+    pub(super) z_m: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]

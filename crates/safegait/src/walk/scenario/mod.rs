@@ -10,6 +10,7 @@
 
 mod events;
 mod file;
+mod regions;
 mod skill;
 mod steps;
 
@@ -24,6 +25,7 @@ use crate::sim::controller::Gains;
 use crate::sim::push::Push;
 
 use super::footsteps::{Foothold, StepTiming};
+use super::step_adjust::StepAdjustSettings;
 use file::{Loc, ScenarioFile};
 
 /// Names of the built-in scenarios.
@@ -122,6 +124,9 @@ pub struct Scenario {
     pub gains: Gains,
     /// Simulation settings.
     pub sim: SimSettings,
+    /// Push recovery: replanning inside the step and step adjustment, with the allowed
+    /// stepping regions.
+    pub step_adjustment: StepAdjustSettings,
 }
 
 /// Values that replace the scenario's own (from the command line).
@@ -183,6 +188,7 @@ impl Scenario {
         let pushes = events::pushes(&file.push, &loc, walk_end, &sim, mass_kg)?;
         let brake_time_s = events::brake(file.brake.as_ref(), &loc, last_start)?;
         let gains = events::gains(file.controller.clone(), &loc)?;
+        let step_adjustment = regions::step_adjustment(&file, &loc, &footholds, &robot)?;
         let name = file.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -204,6 +210,7 @@ impl Scenario {
             brake_time_s,
             gains,
             sim,
+            step_adjustment,
         })
     }
 

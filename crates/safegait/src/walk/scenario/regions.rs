@@ -1,0 +1,94 @@
+//! Push recovery settings: `[step_adjustment]` and `[[stepping_regions]]`.
+
+use nalgebra::Vector2;
+
+use crate::model::InputError;
+use crate::model::robot::{Interval, Robot};
+
+use super::super::footsteps::Foothold;
+use super::super::step_adjust::{StepAdjustSettings, SteppingRegion};
+use super::file::{Loc, ScenarioFile, finite, finite_positive};
+
+/// Height difference below which a foothold stands on a region's surface (m).
+const ON_SURFACE_M: f64 = 1e-6;
+
+/// The settings, and with stepping regions the check that every foothold the walk steps
+/// onto (foothold 2 on) stands with its whole sole on one of them.
+pub(super) fn step_adjustment(
+    file: &ScenarioFile,
+    loc: &Loc,
+    footholds: &[Foothold],
+    robot: &Robot,
+) -> Result<StepAdjustSettings, InputError> {
+    let d = StepAdjustSettings::default();
+    let t = file.step_adjustment.clone().unwrap_or_default();
+    let table = "step_adjustment";
+    let mut regions = Vec::new();
+    for (i, r) in file.stepping_regions.iter().enumerate() {
+        let tn = "stepping_regions";
+        let axis = |key: &str, v: [f64; 2]| -> Result<Interval, InputError> {
+            let (lo, hi) = (
+                finite(loc, tn, Some(i), key, v[0])?,
+                finite(loc, tn, Some(i), key, v[1])?,
+            );
+            if lo >= hi {
+                return Err(loc.err(
+                    tn,
+                    Some(i),
+                    key,
+                    format!("must be [min, max] with min < max, got [{lo}, {hi}]"),
+                ));
+            }
+            Ok(Interval::new(lo, hi))
+        };
+        regions.push(SteppingRegion {
+            x_m: axis("x_m", r.x_m)?,
+            y_m: axis("y_m", r.y_m)?,
+            z_m: finite(loc, tn, Some(i), "z_m", r.z_m)?,
+        });
+    }
+    if !regions.is_empty() {
+        for f in footholds.iter().skip(2) {
+            let p = f.pos();
+            let on = regions.iter().any(|r| {
+                r.holds_sole(Vector2::new(p.x, p.y), robot.foot_x_m, robot.foot_y(f.side))
+                    && (r.z_m - p.z).abs() <= ON_SURFACE_M
+            });
+            if !on {
+                return Err(loc.err(
+                    "stepping_regions",
+                    Some(0),
+                    "x_m",
+                    format!(
+                        "foothold {} ({} foot at x = {:.3}, y = {:.3}, z = {:.3} m) does not stand with its sole on any stepping region (at its height)",
+                        f.index,
+                        f.side.name(),
+                        p.x,
+                        p.y,
+                        p.z
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(StepAdjustSettings {
+        enabled: t.enabled.unwrap_or(d.enabled),
+        dcm_band_m: match t.dcm_band_m {
+            Some(v) => finite_positive(loc, table, None, "dcm_band_m", v)?,
+            None => d.dcm_band_m,
+        },
+        grid_m: match t.grid_m {
+            Some(v) if v.is_finite() && v >= 0.005 => v,
+            Some(v) => {
+                return Err(loc.err(
+                    table,
+                    None,
+                    "grid_m",
+                    format!("must be a number of at least 0.005 m, got {v}"),
+                ));
+            }
+            None => d.grid_m,
+        },
+        regions,
+    })
+}

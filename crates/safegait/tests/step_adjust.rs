@@ -1,0 +1,269 @@
+//! Push recovery by step adjustment (`safegait::walk::step_adjust`, docs/method.md section
+//! 15): a push the fixed footholds cannot absorb is survived by moving a foot; every
+//! candidate foothold lies inside the stepping regions and the robot's reach, checked here
+//! with an independent point-in-polygon test and the step limits written out by hand;
+//! walks without a push are the same with and without the feature; stepping regions that
+//! leave no capturable foothold give a reported fall, not a crash.
+
+mod step_adjust {
+    use std::path::Path;
+
+    use nalgebra::{Vector2, Vector3};
+    use safegait::model::robot::Side;
+    use safegait::util::rng::Rng;
+    use safegait::walk::step_adjust::{StepAdjustSettings, SteppingRegion, candidates};
+    use safegait::walk::{Foothold, GeneratorSet, Mode, Overrides, Scenario, walk_with};
+
+    fn parse(text: &str) -> Scenario {
+        Scenario::from_toml_str(text, Path::new("test.toml"), None, &Overrides::default())
+            .expect("scenario")
+    }
+
+    fn stairs_with(extra: &str) -> Scenario {
+        let text = safegait::walk::scenario::builtin_text("stairs").expect("text");
+        parse(&format!("{text}\n{extra}"))
+    }
+
+    const PUSH_44: &str = "[[push]]\ntime_s = 3.15\nimpulse_Ns = 44.0\ndirection = \"forward\"\n";
+
+    /// Point in a convex polygon given counter-clockwise (cross products, no library code).
+    fn inside_ccw(poly: &[Vector2<f64>], p: Vector2<f64>) -> bool {
+        (0..poly.len()).all(|i| {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            (b - a).perp(&(p - a)) >= -1e-9
+        })
+    }
+
+    fn rect(r: &SteppingRegion) -> [Vector2<f64>; 4] {
+        [
+            Vector2::new(r.x_m.min, r.y_m.min),
+            Vector2::new(r.x_m.max, r.y_m.min),
+            Vector2::new(r.x_m.max, r.y_m.max),
+            Vector2::new(r.x_m.min, r.y_m.max),
+        ]
+    }
+
+    #[test]
+    fn a_push_the_fixed_footholds_cannot_absorb_is_survived_by_stepping() {
+        let sc = stairs_with(PUSH_44);
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let mut fixed = sc.clone();
+        fixed.step_adjustment.enabled = false;
+        let without = walk_with(&fixed, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(
+            without.summary.fell,
+            "44 N s forward must fell the fixed-foothold walk"
+        );
+        assert!(without.summary.step_adjustments.is_empty());
+        let with = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &with.summary;
+        assert!(
+            !s.fell && s.stopped,
+            "with step adjustment: {:?}",
+            s.fall_reason
+        );
+        let moved: Vec<_> = s
+            .step_adjustments
+            .iter()
+            .filter_map(|a| a.adjusted.map(|p| (a, p)))
+            .collect();
+        assert!(!moved.is_empty(), "a foot must have moved");
+        let first = moved[0].0;
+        assert_eq!(first.trigger, "push_detected");
+        assert!(
+            (first.time_s - 3.15).abs() < 0.01,
+            "detected at {}",
+            first.time_s
+        );
+        // Every executed plan keeps its rows on the 1 ms grid (the planner's tolerance), and
+        // every plan stands on the footholds the adjustments chose.
+        assert!(s.violation_max_dense <= 1e-6, "{}", s.violation_max_dense);
+        for (a, p) in &moved {
+            assert!(
+                s.plan_details.iter().any(|d| d.cycle == a.cycle
+                    && d.footholds[2]
+                        .iter()
+                        .zip(p)
+                        .all(|(u, v)| (u - v).abs() < 1e-9)),
+                "no plan of cycle {} stands on the adjusted foothold {p:?}",
+                a.cycle
+            );
+        }
+        // The adjusted step is within the robot's reach from the support foot (step limits
+        // of the robot file written out in the support foot's frame: y mirrored for a left
+        // support).
+        let r = &sc.robot;
+        for d in &s.plan_details {
+            let (cur, next) = (Vector3::from(d.footholds[1]), Vector3::from(d.footholds[2]));
+            let side = sc.footholds[d.cycle + 1].side;
+            let sign = if side == Side::Right { 1.0 } else { -1.0 };
+            let l = next - cur;
+            assert!(l.x >= r.step_length_m.min - 1e-9 && l.x <= r.step_length_m.max + 1e-9);
+            let ly = sign * l.y;
+            assert!(
+                ly >= r.step_width_right_m.min - 1e-9 && ly <= r.step_width_right_m.max + 1e-9,
+                "cycle {}: lateral step {ly}",
+                d.cycle
+            );
+        }
+    }
+
+    #[test]
+    fn candidates_lie_inside_a_region_and_within_reach() {
+        let sc = stairs_with("");
+        let robot = &sc.robot;
+        let mut rng = Rng::new(17);
+        let mut checked = 0;
+        for case in 0..60 {
+            let side = if case % 2 == 0 {
+                Side::Right
+            } else {
+                Side::Left
+            };
+            let sign = if side == Side::Right { 1.0 } else { -1.0 };
+            let cur = Vector3::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-0.5, 0.5), 0.0);
+            let prev = cur + Vector3::new(-0.1, sign * 0.2, 0.0);
+            let nom = cur + Vector3::new(0.1, sign * 0.2, 0.0);
+            let mut regions = vec![SteppingRegion {
+                x_m: safegait::model::robot::Interval::new(nom.x - 0.2, nom.x + 0.3),
+                y_m: safegait::model::robot::Interval::new(nom.y - 0.12, nom.y + 0.12),
+                z_m: 0.0,
+            }];
+            for _ in 0..(case % 4) {
+                let (x, y) = (
+                    cur.x + rng.uniform_in(-0.3, 0.5),
+                    cur.y + rng.uniform_in(-0.4, 0.4),
+                );
+                let (w, h) = (rng.uniform_in(0.2, 0.8), rng.uniform_in(0.1, 0.5));
+                regions.push(SteppingRegion {
+                    x_m: safegait::model::robot::Interval::new(x, x + w),
+                    y_m: safegait::model::robot::Interval::new(y, y + h),
+                    z_m: rng.uniform_in(-0.25, 0.25),
+                });
+            }
+            let fh = |i: usize, p: Vector3<f64>, side: Side| Foothold {
+                index: i,
+                position: [p.x, p.y, p.z],
+                side,
+                timing: sc.footholds[2].timing,
+                com_height_m: robot.nominal_com_height_m,
+                origin: sc.footholds[2].origin,
+            };
+            let footholds = [
+                fh(0, prev, side.other()),
+                fh(1, cur, side),
+                fh(2, nom, side.other()),
+            ];
+            let settings = StepAdjustSettings {
+                regions: regions.clone(),
+                grid_m: 0.025,
+                ..StepAdjustSettings::default()
+            };
+            let cands = candidates(robot, &footholds, 0, &settings);
+            let mut last = 0.0;
+            for c in &cands {
+                // Ordered by distance from the nominal foothold.
+                let d = (c.xy() - nom.xy()).norm();
+                assert!(d >= last - 1e-12);
+                last = d;
+                // The whole sole inside one region, standing at its height.
+                let sole_y = robot.foot_y(side.other());
+                let corners = [
+                    Vector2::new(c.x + robot.foot_x_m.min, c.y + sole_y.min),
+                    Vector2::new(c.x + robot.foot_x_m.max, c.y + sole_y.min),
+                    Vector2::new(c.x + robot.foot_x_m.max, c.y + sole_y.max),
+                    Vector2::new(c.x + robot.foot_x_m.min, c.y + sole_y.max),
+                ];
+                assert!(
+                    regions.iter().any(|r| (r.z_m - c.z).abs() < 1e-12
+                        && corners.iter().all(|p| inside_ccw(&rect(r), *p))),
+                    "case {case}: candidate {c:?} is not on a region"
+                );
+                // Within reach of the support foot (support frame: y mirrored for left).
+                let l = c - cur;
+                assert!(l.x >= robot.step_length_m.min - 1e-9);
+                assert!(l.x <= robot.step_length_m.max + 1e-9);
+                let ly = sign * l.y;
+                assert!(
+                    ly >= robot.step_width_right_m.min - 1e-9,
+                    "case {case}: {ly}"
+                );
+                assert!(
+                    ly <= robot.step_width_right_m.max + 1e-9,
+                    "case {case}: {ly}"
+                );
+                assert!(l.z.abs() <= robot.max_step_rise_m + 1e-9);
+                checked += 1;
+            }
+        }
+        assert!(checked > 100, "only {checked} candidates checked");
+    }
+
+    #[test]
+    fn walks_without_a_push_are_the_same_with_and_without_the_feature() {
+        for name in ["stairs", "stone"] {
+            let sc = Scenario::resolve(name, &Overrides::default()).expect("scenario");
+            let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+            let mut off = sc.clone();
+            off.step_adjustment.enabled = false;
+            let a = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
+            let b = walk_with(&off, &bank, Mode::ClosedLoop, true).expect("walk");
+            assert!(a.summary.step_adjustments.is_empty(), "{name}: adjusted");
+            assert_eq!(a.samples, b.samples, "{name}: trajectories differ");
+            assert_eq!(a.summary.plans, b.summary.plans);
+            for (p, q) in a.summary.plan_details.iter().zip(&b.summary.plan_details) {
+                assert_eq!(p.footholds, q.footholds);
+                assert_eq!(p.violation_max_dense, q.violation_max_dense);
+            }
+        }
+    }
+
+    #[test]
+    fn regions_that_leave_no_capturable_foothold_give_a_reported_fall() {
+        // Stepping regions: exactly the soles of the scenario's footholds, so there is
+        // nowhere else to step.
+        let base = stairs_with("");
+        let r = &base.robot;
+        let mut regions = String::new();
+        for f in base.footholds.iter().skip(2) {
+            let p = f.pos();
+            let y = r.foot_y(f.side);
+            regions.push_str(&format!(
+                "[[stepping_regions]]\nx_m = [{}, {}]\ny_m = [{}, {}]\nz_m = {}\n",
+                p.x + r.foot_x_m.min,
+                p.x + r.foot_x_m.max,
+                p.y + y.min,
+                p.y + y.max,
+                p.z
+            ));
+        }
+        let sc = stairs_with(&format!("{PUSH_44}\n{regions}"));
+        assert_eq!(sc.step_adjustment.regions.len(), base.footholds.len() - 2);
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("a walk, not an error");
+        let s = &res.summary;
+        assert!(s.fell, "nowhere to step: the push must fell the robot");
+        assert!(s.fall_reason.as_deref().is_some_and(|r| !r.is_empty()));
+        assert!(
+            s.step_adjustments
+                .iter()
+                .any(|a| a.adjusted.is_none() && a.reason.contains("stepping regions")),
+            "{:?}",
+            s.step_adjustments
+        );
+    }
+
+    #[test]
+    fn bad_stepping_regions_are_refused_with_the_field() {
+        let text = safegait::walk::scenario::builtin_text("stairs").expect("text");
+        let bad =
+            format!("{text}\n[[stepping_regions]]\nx_m = [1.0, 0.5]\ny_m = [-1, 1]\nz_m = 0\n");
+        let e = Scenario::from_toml_str(&bad, Path::new("t.toml"), None, &Overrides::default())
+            .expect_err("min > max");
+        assert!(e.to_string().contains("stepping_regions[0].x_m"), "{e}");
+        let off = format!("{text}\n[[stepping_regions]]\nx_m = [-5, 5]\ny_m = [-5, 5]\nz_m = 0\n");
+        let e = Scenario::from_toml_str(&off, Path::new("t.toml"), None, &Overrides::default())
+            .expect_err("the stairs are not on the floor region");
+        assert!(e.to_string().contains("does not stand"), "{e}");
+    }
+}
