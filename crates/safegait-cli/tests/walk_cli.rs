@@ -271,3 +271,69 @@ fn walk_with_a_baseline_generator_reports_it_and_exits_by_the_outcome() {
         assert_eq!(v["skills"], 0, "{name}: a baseline learns nothing");
     }
 }
+
+#[test]
+fn step_adjustment_flags_ceilings_and_adjustments_csv() {
+    // A forward push the fixed footholds do not survive (see tests/step_adjust.rs).
+    let dir = tmp("adjust");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/stairs.toml"),
+    )
+    .expect("stairs.toml");
+    let sc = dir.join("pushed.toml");
+    std::fs::write(
+        &sc,
+        format!("{text}\n[[push]]\ntime_s = 3.15\nimpulse_Ns = 44.0\ndirection = \"forward\"\n"),
+    )
+    .expect("write");
+    let sc = sc.to_str().expect("path");
+    let out_dir = dir.join("out");
+    let out = safegait(&[
+        "walk",
+        sc,
+        "--json",
+        "--out",
+        out_dir.to_str().expect("out"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["stopped"], true);
+    let adj = v["step_adjustments"].as_array().expect("step_adjustments");
+    assert!(adj.iter().any(|a| a["adjusted"].is_array()), "{adj:?}");
+    let csv = std::fs::read_to_string(out_dir.join("adjustments.csv")).expect("csv");
+    let mut lines = csv.lines();
+    let units = lines.next().expect("units");
+    assert!(units.starts_with("# units: cycle -, t_s s"), "{units}");
+    let header = lines.next().expect("header");
+    assert!(header.starts_with("cycle,t_s,trigger,foothold"), "{header}");
+    // One record per decision (the reason is quoted and holds no line break).
+    assert_eq!(lines.count(), adj.len(), "one row per decision");
+    // Without step adjustment the same push is a fall (exit code of an unsafe walk).
+    let out = safegait(&["walk", sc, "--json", "--no-step-adjustment"]);
+    let v = json(&out);
+    assert_eq!(v["fell"], true);
+    assert_eq!(v["step_adjustments"].as_array().map(|a| a.len()), Some(0));
+    assert_ne!(out.status.code(), Some(0));
+    // push-sweep reports the ceilings, growing with N, and the mode.
+    let out = safegait(&[
+        "push-sweep",
+        "coman-push",
+        "--json",
+        "--directions",
+        "backward",
+        "--tolerance",
+        "4",
+        "--no-step-adjustment",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["step_adjustment"], false);
+    let c = v["directions"]["backward"]["capture_ceiling_Ns"]
+        .as_array()
+        .expect("ceilings");
+    let c: Vec<f64> = c.iter().map(|x| x.as_f64().expect("number")).collect();
+    assert_eq!(c.len(), 3);
+    assert!(c[0] > 0.0 && c[0] <= c[1] && c[1] <= c[2], "{c:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
