@@ -110,6 +110,9 @@ pub struct StepAdjustment {
     pub adjusted: Option<[f64; 3]>,
     /// Candidates planned (the nominal one included).
     pub candidates: usize,
+    /// Wall-clock time of the whole decision, every candidate's plan included (ms; not in
+    /// `adjustments.csv`, which is reproducible).
+    pub search_ms: f64,
     /// Why.
     pub reason: String,
 }
@@ -299,6 +302,7 @@ pub fn plan_adjusted(
         )
     };
     let thr = criterion.threshold();
+    let t0 = std::time::Instant::now();
     let nominal = plan(footholds);
     let nominal_score = nominal.as_ref().ok().and_then(|p| criterion.score(p));
     if nominal_score.is_some_and(|s| s <= thr) || footholds.len() < k + 3 {
@@ -340,6 +344,7 @@ pub fn plan_adjusted(
                 original: original.position,
                 adjusted: Some(arr(p)),
                 candidates: tried,
+                search_ms: t0.elapsed().as_secs_f64() * 1e3,
                 reason: format!(
                     "{why}; moved {:.3} m to the {} ({})",
                     (p - original.pos()).norm(),
@@ -363,6 +368,7 @@ pub fn plan_adjusted(
                 original: original.position,
                 adjusted: None,
                 candidates: tried,
+                search_ms: t0.elapsed().as_secs_f64() * 1e3,
                 reason: format!(
                     "{why}; none of the {} candidate footholds within reach{} does better",
                     cands.len(),
