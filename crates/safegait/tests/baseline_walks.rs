@@ -235,8 +235,11 @@ mod baseline_walks {
             .expect("comparison");
         let json = cmp.json();
         let table = cmp.markdown();
+        // The comparison keeps every method's footholds fixed (no push recovery).
+        let mut fixed = sc.clone();
+        fixed.step_adjustment.enabled = false;
         for method in WALK_METHODS {
-            let r = run(method, &sc);
+            let r = run(method, &fixed);
             let v = &json["scenarios"]["coman-brake"][method.key()];
             assert_eq!(v["fell"], r.summary.fell, "{method}");
             assert_eq!(v["stopped"], r.summary.stopped, "{method}");

@@ -260,6 +260,12 @@ pub fn compare_walks_recorded(
     let mut done = 0;
     progress(0, total);
     for scenario in scenarios {
+        // The paper's Fig. 16 tasks, with the footholds fixed for every method: push
+        // recovery (docs/method.md section 15) would also move the feet of a method whose
+        // own plans are not capturable, which is what the comparison measures.
+        let mut fixed = scenario.clone();
+        fixed.step_adjustment.enabled = false;
+        let scenario = &fixed;
         let mut rows = Vec::with_capacity(methods.len());
         for &method in methods {
             let generator = walking_generators(method, scenario)?;
