@@ -10,8 +10,9 @@ import pytest
 import safegait as sg
 from conftest import REPO, assert_same, cli_json
 
-# Wall-clock keys of the walk summary: plan_ms {median, max}, learn_ms, plan_details[].plan_ms.
-WALK_TIMING = {"plan_ms", "learn_ms"}
+# Wall-clock keys of the walk summary: plan_ms {median, max}, learn_ms, plan_details[].plan_ms,
+# step_adjustments[].search_ms.
+WALK_TIMING = {"plan_ms", "learn_ms", "search_ms"}
 
 
 @pytest.mark.parametrize("scenario,open_loop", [("stairs", False), ("stone", True)])

@@ -20,8 +20,8 @@
 //!   foot, each candidate on allowed ground ([`SteppingRegion`]) and within reach
 //!   (`check_reach`, both steps of the window), ordered by distance from the nominal
 //!   foothold; every candidate is planned by the walk's own generator (so it is verified
-//!   on the 1 ms grid against the rows of the footholds actually used) and the first one
-//!   that is planned from the state as measured and verified wins. The next window does
+//!   on the 1 ms grid against the rows of the footholds actually used) and scored by a
+//!   [`Criterion`]; a plan that does not verify is never chosen. The next window does
 //!   the same for its own `next` foothold, so a push that one step cannot absorb is
 //!   recovered in two or three adjusted steps.
 //!
@@ -30,8 +30,8 @@
 //! structure of the CoP rows and the frame the skill is expressed in all depend on it, and
 //! the planner's per-skill factorisation and row scans assume fixed footholds. A search
 //! reuses the planner unchanged (one verifier, the same rows), is deterministic (fixed
-//! candidate order) and costs one plan (0.2-0.5 ms) per candidate, paid only when the
-//! nominal foothold fails.
+//! candidate order) and costs one plan per candidate (a few ms from a pushed state),
+//! paid only when the nominal foothold fails.
 
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
