@@ -15,7 +15,10 @@ const FILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/yaw0_plans.t
 
 fn cases() -> Vec<(String, Arc<Skill>, PlanRequest)> {
     let mut out = Vec::new();
-    for (rname, robot) in [("walker2", Robot::walker2()), ("coman", Robot::resolve("coman").expect("coman"))] {
+    for (rname, robot) in [
+        ("walker2", Robot::walker2()),
+        ("coman", Robot::resolve("coman").expect("coman")),
+    ] {
         for (fname, formulation) in [
             ("safegait", Formulation::safegait()),
             ("paper", Formulation::paper()),
@@ -94,7 +97,10 @@ fn paper_tasks_with_yaw_zero_plan_as_before() {
             (None, None) => break,
             (Some(a), Some(b)) => {
                 if a.contains('/') || b.contains('/') {
-                    assert_eq!(a, b, "the same plans, in the same order, with as many times");
+                    assert_eq!(
+                        a, b,
+                        "the same plans, in the same order, with as many times"
+                    );
                     current = a.to_string();
                     plans += 1;
                     continue;
@@ -111,7 +117,15 @@ fn paper_tasks_with_yaw_zero_plan_as_before() {
             _ => panic!("a different number of lines"),
         }
     }
-    eprintln!("{plans} plans, max difference {:.3e} ({})", worst.0, worst.1);
+    eprintln!(
+        "{plans} plans, max difference {:.3e} ({})",
+        worst.0, worst.1
+    );
     assert!(plans >= 20);
-    assert!(worst.0 <= 1e-12, "max difference {} in {}", worst.0, worst.1);
+    assert!(
+        worst.0 <= 1e-12,
+        "max difference {} in {}",
+        worst.0,
+        worst.1
+    );
 }

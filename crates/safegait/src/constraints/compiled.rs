@@ -149,11 +149,7 @@ impl DcmBounds {
             uses_s: matches!(phase, Phase::Ds1 | Phase::Ss1),
         };
         for a in 0..2 {
-            let (prev, cur) = if a == 0 {
-                (cons.previous.x_range(), cons.current.x_range())
-            } else {
-                (cons.previous.y_range(), cons.current.y_range())
-            };
+            let [prev, cur, _] = dcm::foot_ranges(cons, phase, a);
             match phase {
                 Phase::Ds1 => {
                     b.p_lo[a] = prev.min;

@@ -4,8 +4,11 @@
 //! `1/omega^2`, and (24) keeps the true omega of eq. (8) inside `[omega_lo, omega_hi]`, so the
 //! true CoP is a convex combination of the two extreme ones and lies in the (convex)
 //! region too — as in Brasseur et al. 2015. Single support: the sole rectangle, per axis.
-//! Double support: the convex hull of both soles, one row per edge (units m).
+//! Double support: the convex hull of both soles, one row per edge (units m). A turned
+//! sole (issue 16) gives its rows along its own axes in single support, and turned corners
+//! to the hull in double support: every row stays linear.
 
+use super::geometry::axis_direction;
 use super::{Axis, Bound, Constraints, Family, Phase, Variant, label, push_two_sided};
 use crate::model::robot::Interval;
 
@@ -26,12 +29,18 @@ pub(crate) fn push_rows(
             } else {
                 &c.next
             };
-            let ranges: [Interval; 2] = [foot.x_range(), foot.y_range()];
+            // Along the sole's own axes (the world's for heading 0).
+            let ranges: [Interval; 2] = foot.ranges_in(foot.yaw);
             for (k, axis) in [(0usize, Axis::X), (1, Axis::Y)] {
+                let u = axis_direction(foot.yaw, k);
                 for (w, variant) in omegas {
                     let mut g = [0.0; 9];
-                    g[k] = 1.0;
-                    g[6 + k] = -1.0 / (w * w);
+                    for j in 0..2 {
+                        if u[j] != 0.0 {
+                            g[j] = u[j];
+                            g[6 + j] = -u[j] / (w * w);
+                        }
+                    }
                     push_two_sided(
                         push,
                         label(Family::Cop, phase, axis, Bound::Lower, variant, t),

@@ -1,7 +1,18 @@
 //! DCM capture-region rows: eqs. (19)-(22) per phase, linearised for a varying height by
 //! bounding the true DCM `xi = c + dc/omega` (eq. 9) between its values at the omega
 //! extremes (eq. 11) and requiring both inside the region (eq. 26-28).
+//!
+//! **Headings (issue 16).** Each phase's region is a rectangle in the frame of the foot
+//! that defines it ([`region_yaw`]): the support foot `d^i` in the 1st DS, 1st SS and 2nd
+//! DS (the one-step region of eq. 17 is built in the support foot's frame, where the step
+//! limits are), the next foot `d^{i+1}` in the 2nd SS (its sole: the zero-step region).
+//! The union of eqs. (19) and (21) is taken, as in the paper, as the interval hull per
+//! axis, here per axis of the support foot's frame (a turned sole enters with its bounding
+//! box in that frame). The rows are those intervals as half-planes of the world (or
+//! canonical) frame, `u . xi >= lo` and `-u . xi >= -hi` with `u` the unit vector of the
+//! axis: still linear, and the same rows as before for every heading 0.
 
+use super::geometry::{Foot, axis_direction};
 use super::{
     Axis, Bound, Constraints, Family, OneStepTiming, Phase, Variant, label, push_two_sided,
 };
@@ -49,13 +60,53 @@ pub fn region(c: &Constraints, t: f64, phase: Phase, axis: usize) -> Interval {
     region_with(c, phase, axis, s1)
 }
 
+/// The heading of the frame whose axes the region of `phase` is an interval along: the
+/// support foot's (`d^i`) in the 1st DS, 1st SS and 2nd DS, the next foot's in the 2nd SS.
+#[inline]
+pub fn region_yaw(c: &Constraints, phase: Phase) -> f64 {
+    match phase {
+        Phase::Ds1 | Phase::Ss1 | Phase::Ds2 => c.current.yaw,
+        Phase::Ss2 => c.next.yaw,
+    }
+}
+
+/// The extents of the soles of previous, current and next along `axis` of the frame of
+/// `phase` ([`region_yaw`]; [`Foot::ranges_in`]).
+pub fn foot_ranges(c: &Constraints, phase: Phase, axis: usize) -> [Interval; 3] {
+    let yaw = region_yaw(c, phase);
+    let r = |f: &Foot| f.ranges_in(yaw)[axis];
+    [r(&c.previous), r(&c.current), r(&c.next)]
+}
+
+/// The corners (counter-clockwise, world or canonical as `c`) of the region of `phase`
+/// given its intervals along the axes of its frame (for plots and checks).
+pub fn region_corners(c: &Constraints, phase: Phase, region: [Interval; 2]) -> [[f64; 2]; 4] {
+    let yaw = region_yaw(c, phase);
+    let (u, v) = (axis_direction(yaw, 0), axis_direction(yaw, 1));
+    [
+        (region[0].min, region[1].min),
+        (region[0].max, region[1].min),
+        (region[0].max, region[1].max),
+        (region[0].min, region[1].max),
+    ]
+    .map(|(a, b)| [a * u[0] + b * v[0], a * u[1] + b * v[1]])
+}
+
+/// How far a DCM `xi` lies outside the region of `phase` (0 inside; the largest distance
+/// past an interval along the frame's axes).
+pub fn distance_outside(c: &Constraints, phase: Phase, region: [Interval; 2], xi: [f64; 2]) -> f64 {
+    let yaw = region_yaw(c, phase);
+    (0..2)
+        .map(|a| {
+            let p = super::geometry::along(yaw, a, xi);
+            (region[a].min - p).max(p - region[a].max).max(0.0)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// [`region`] given the first step's offsets `s1` along `axis` (used in the 1st DS and SS).
 pub fn region_with(c: &Constraints, phase: Phase, axis: usize, s1: Interval) -> Interval {
-    let (prev, cur, next) = if axis == 0 {
-        (c.previous.x_range(), c.current.x_range(), c.next.x_range())
-    } else {
-        (c.previous.y_range(), c.current.y_range(), c.next.y_range())
-    };
+    let [prev, cur, next] = foot_ranges(c, phase, axis);
     // One-step region relative to the current foothold: r + s + d^i.
     let one_step = |s: Interval| Interval::new(cur.min + s.min, cur.max + s.max);
     match phase {
@@ -72,22 +123,28 @@ pub fn region_with(c: &Constraints, phase: Phase, axis: usize, s1: Interval) -> 
     }
 }
 
-/// Push the 8 DCM rows (2 axes x 2 omega extremes x 2 sides) at time t.
+/// Push the 8 DCM rows (2 axes of the phase's frame x 2 omega extremes x 2 sides) at time t.
 pub(crate) fn push_rows(
     c: &Constraints,
     t: f64,
     phase: Phase,
     push: &mut impl FnMut(super::Label, [f64; 9], f64),
 ) {
+    let yaw = region_yaw(c, phase);
     for (axis_idx, axis) in [(0usize, Axis::X), (1, Axis::Y)] {
         let range = region(c, t, phase, axis_idx);
+        let u = axis_direction(yaw, axis_idx);
         for (w, variant) in [
             (c.omega.min, Variant::OmegaLo),
             (c.omega.max, Variant::OmegaHi),
         ] {
             let mut g = [0.0; 9];
-            g[axis_idx] = 1.0;
-            g[3 + axis_idx] = 1.0 / w;
+            for k in 0..2 {
+                if u[k] != 0.0 {
+                    g[k] = u[k];
+                    g[3 + k] = u[k] / w;
+                }
+            }
             push_two_sided(
                 push,
                 label(Family::Dcm, phase, axis, Bound::Lower, variant, t),

@@ -64,6 +64,8 @@ pub enum ConstraintFamily {
     StepWidth,
     /// Rise between consecutive footholds (eq. 23 on both feet in double support).
     StepRise,
+    /// Change of heading between consecutive feet beyond the robot's turning limits.
+    StepTurn,
     /// One of the constraint rows of a plan.
     Row(Family),
 }
@@ -75,6 +77,7 @@ impl ConstraintFamily {
             ConstraintFamily::StepLength => "step-length",
             ConstraintFamily::StepWidth => "step-width",
             ConstraintFamily::StepRise => "step-rise",
+            ConstraintFamily::StepTurn => "step-turn",
             ConstraintFamily::Row(f) => f.name(),
         }
     }
@@ -159,6 +162,7 @@ pub fn from_reach(robot: &Robot, e: ReachError) -> Box<Infeasibility> {
         ReachLimit::Length => ConstraintFamily::StepLength,
         ReachLimit::Width => ConstraintFamily::StepWidth,
         ReachLimit::Rise => ConstraintFamily::StepRise,
+        ReachLimit::Turn => ConstraintFamily::StepTurn,
     };
     Box::new(Infeasibility {
         step: Step::of(phase),

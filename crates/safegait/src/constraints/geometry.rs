@@ -4,43 +4,110 @@ use nalgebra::{Vector2, Vector3};
 
 use crate::model::robot::Interval;
 
-/// A foothold with its sole rectangle (`r_lo <= p - d <= r_hi`, docs/method.md section 1).
+/// A foothold with its sole rectangle (`r_lo <= p - d <= r_hi` in the foot's own frame,
+/// docs/method.md section 1), turned by the foot's heading `yaw` about its centre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Foot {
     /// Centre of the sole `d` (m).
     pub center: Vector3<f64>,
-    /// Sole extent in x relative to the centre (m).
+    /// Sole extent along the foot's x relative to the centre (m).
     pub rect_x: Interval,
-    /// Sole extent in y relative to the centre (m).
+    /// Sole extent along the foot's y relative to the centre (m).
     pub rect_y: Interval,
+    /// Heading (rad about z, 0 = facing +x).
+    pub yaw: f64,
+}
+
+/// The unit vector of axis `axis` (0 = x, 1 = y) of a frame turned by `yaw`: exactly
+/// `[1, 0]` and `[0, 1]` for `yaw = 0`.
+#[inline]
+pub fn axis_direction(yaw: f64, axis: usize) -> [f64; 2] {
+    if yaw == 0.0 {
+        return if axis == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
+    }
+    let (s, c) = yaw.sin_cos();
+    if axis == 0 { [c, s] } else { [-s, c] }
+}
+
+/// The coordinate of `p` along axis `axis` of a frame turned by `yaw` (through the
+/// origin): exactly `p[axis]` for `yaw = 0`.
+#[inline]
+pub fn along(yaw: f64, axis: usize, p: [f64; 2]) -> f64 {
+    if yaw == 0.0 {
+        return p[axis];
+    }
+    let d = axis_direction(yaw, axis);
+    d[0] * p[0] + d[1] * p[1]
 }
 
 impl Foot {
     /// The four sole corners in the horizontal plane, counter-clockwise.
     pub fn corners(&self) -> [Vector2<f64>; 4] {
         let (x, y) = (self.center.x, self.center.y);
+        let local = [
+            (self.rect_x.min, self.rect_y.min),
+            (self.rect_x.max, self.rect_y.min),
+            (self.rect_x.max, self.rect_y.max),
+            (self.rect_x.min, self.rect_y.max),
+        ];
+        if self.yaw == 0.0 {
+            return local.map(|(a, b)| Vector2::new(x + a, y + b));
+        }
+        let (s, c) = self.yaw.sin_cos();
+        local.map(|(a, b)| Vector2::new(x + (c * a - s * b), y + (s * a + c * b)))
+    }
+
+    /// The sole's extent along the axes of a frame turned by `yaw` (coordinates
+    /// [`along`] those axes): the rectangle itself when `yaw` is the foot's heading, else
+    /// the bounding box of the turned rectangle in that frame. For a foot and a frame of
+    /// yaw 0 this is `[d_x + r_x, d_y + r_y]` exactly.
+    pub fn ranges_in(&self, yaw: f64) -> [Interval; 2] {
+        let c = [self.center.x, self.center.y];
+        let (u, v) = (along(yaw, 0, c), along(yaw, 1, c));
+        let delta = self.yaw - yaw;
+        if delta == 0.0 {
+            return [
+                Interval::new(u + self.rect_x.min, u + self.rect_x.max),
+                Interval::new(v + self.rect_y.min, v + self.rect_y.max),
+            ];
+        }
+        let (s, co) = delta.sin_cos();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for a in [self.rect_x.min, self.rect_x.max] {
+            for b in [self.rect_y.min, self.rect_y.max] {
+                let q = [co * a - s * b, s * a + co * b];
+                for k in 0..2 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+        }
         [
-            Vector2::new(x + self.rect_x.min, y + self.rect_y.min),
-            Vector2::new(x + self.rect_x.max, y + self.rect_y.min),
-            Vector2::new(x + self.rect_x.max, y + self.rect_y.max),
-            Vector2::new(x + self.rect_x.min, y + self.rect_y.max),
+            Interval::new(u + lo[0], u + hi[0]),
+            Interval::new(v + lo[1], v + hi[1]),
         ]
     }
 
-    /// Absolute x range of the sole.
+    /// Absolute x range of the sole (world axes; the bounding box of a turned sole).
     pub fn x_range(&self) -> Interval {
-        Interval::new(
-            self.center.x + self.rect_x.min,
-            self.center.x + self.rect_x.max,
-        )
+        self.ranges_in(0.0)[0]
     }
 
-    /// Absolute y range of the sole.
+    /// Absolute y range of the sole (world axes; the bounding box of a turned sole).
     pub fn y_range(&self) -> Interval {
-        Interval::new(
-            self.center.y + self.rect_y.min,
-            self.center.y + self.rect_y.max,
-        )
+        self.ranges_in(0.0)[1]
+    }
+
+    /// `p - d` in the foot's frame (rotated by `-yaw`).
+    pub fn to_local(&self, p: Vector2<f64>) -> Vector2<f64> {
+        let d = [p.x - self.center.x, p.y - self.center.y];
+        Vector2::new(along(self.yaw, 0, d), along(self.yaw, 1, d))
+    }
+
+    /// Whether `p` lies on the sole (within `tol` of each edge, in the foot's frame).
+    pub fn contains(&self, p: Vector2<f64>, tol: f64) -> bool {
+        let l = self.to_local(p);
+        self.rect_x.contains(l.x, tol) && self.rect_y.contains(l.y, tol)
     }
 }
 
@@ -188,6 +255,58 @@ mod tests {
             center: Vector3::new(x, y, 0.0),
             rect_x: Interval::new(-0.11, 0.15),
             rect_y: Interval::new(-0.08, 0.08),
+            yaw: 0.0,
+        }
+    }
+
+    /// Rotated soles: the corners are the rectangle turned about the centre, the hull of
+    /// two turned soles contains both and every point between them, and the ranges in a
+    /// frame bound the corners there.
+    #[test]
+    fn turned_soles_and_their_hull() {
+        let mut rng = crate::util::rng::Rng::new(3);
+        for _ in 0..200 {
+            let mut a = foot(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0));
+            a.yaw = rng.uniform_in(-3.2, 3.2);
+            let mut b = foot(
+                a.center.x + rng.uniform_in(-0.3, 0.3),
+                a.center.y + rng.uniform_in(-0.3, 0.3),
+            );
+            b.yaw = rng.uniform_in(-3.2, 3.2);
+            // Corners at the rectangle's distances from the centre, and on the sole.
+            for (k, c) in a.corners().iter().enumerate() {
+                let (lx, ly) = [(-0.11, -0.08), (0.15, -0.08), (0.15, 0.08), (-0.11, 0.08)][k];
+                let d = (c - Vector2::new(a.center.x, a.center.y)).norm();
+                assert!((d - (lx * lx + ly * ly as f64).sqrt()).abs() < 1e-12);
+                assert!(a.contains(*c, 1e-12));
+            }
+            let hull = Polygon::of_feet(&a, &b);
+            let pts: Vec<Vector2<f64>> = a.corners().into_iter().chain(b.corners()).collect();
+            for p in &pts {
+                assert!(hull.max_violation(*p) < 1e-12);
+            }
+            // Convex combinations of the corners are inside; the hull's vertices are corners.
+            for _ in 0..20 {
+                let (i, j) = (
+                    (rng.uniform() * 8.0) as usize % 8,
+                    (rng.uniform() * 8.0) as usize % 8,
+                );
+                let s = rng.uniform();
+                assert!(hull.max_violation(pts[i] * s + pts[j] * (1.0 - s)) < 1e-12);
+            }
+            for v in &hull.vertices {
+                assert!(pts.iter().any(|p| (p - v).norm() < 1e-12));
+            }
+            let frame = rng.uniform_in(-3.2, 3.2);
+            let r = b.ranges_in(frame);
+            for c in b.corners() {
+                let (u, v) = (along(frame, 0, [c.x, c.y]), along(frame, 1, [c.x, c.y]));
+                assert!(r[0].contains(u, 1e-12) && r[1].contains(v, 1e-12));
+            }
+            // A point just outside an edge of the sole, in its own frame, is not on it.
+            let (s, co) = a.yaw.sin_cos();
+            let out = Vector2::new(a.center.x + co * 0.151, a.center.y + s * 0.151);
+            assert!(!a.contains(out, 0.0) && a.contains(out, 0.002));
         }
     }
 

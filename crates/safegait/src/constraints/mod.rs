@@ -587,16 +587,18 @@ impl Constraints {
 
 /// The soles of previous, current and next for `robot` on `footholds`.
 fn feet(robot: &Robot, footholds: &Footholds) -> [Foot; 3] {
-    let foot = |center, side: Side| Foot {
+    let foot = |center, side: Side, yaw| Foot {
         center,
         rect_x: robot.foot_x_m,
         rect_y: robot.foot_y(side),
+        yaw,
     };
     let support = footholds.support;
+    let [y0, y1, y2] = footholds.yaw;
     [
-        foot(footholds.previous, support.other()),
-        foot(footholds.current, support),
-        foot(footholds.next, support.other()),
+        foot(footholds.previous, support.other(), y0),
+        foot(footholds.current, support, y1),
+        foot(footholds.next, support.other(), y2),
     ]
 }
 

@@ -24,8 +24,8 @@ pub mod toml_util;
 pub mod vhip;
 
 pub use error::InputError;
-pub use footholds::{Footholds, Task};
+pub use footholds::{Footholds, Task, yaw_difference};
 pub use reach::{ReachError, ReachLimit, StepOnto, check_reach};
 pub use request::{PlanRequest, RequestError, ValidRequest};
-pub use robot::{Interval, Robot, Side};
+pub use robot::{Interval, Robot, Side, TurnLimits};
 pub use state::Eta;

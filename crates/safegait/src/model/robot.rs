@@ -88,6 +88,53 @@ impl Interval {
     }
 }
 
+/// The largest change of heading of one step, by the foot that steps (rad, both positive).
+///
+/// A step of the foot on the **inside** of a turn opens the feet: the swing foot turns away
+/// from the stance foot (toes apart; a left foot turning left, a right foot turning right).
+/// A step of the foot on the **outside** closes them: the swing foot turns towards the
+/// stance foot (toes together), which the legs and the soles allow less of. Standing on
+/// the right foot, the allowed change of heading of the left foot is
+/// `[-outer, +inner]`; standing on the left foot, that of the right foot is `[-inner, +outer]`.
+/// The paper gives none (it walks straight): the defaults, 25 degrees inner and 15 degrees
+/// outer, are the project's stated assumption, written in the shipped robot files.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TurnLimits {
+    /// Largest heading change of the inner foot's step (rad).
+    pub inner_rad: f64,
+    /// Largest heading change of the outer foot's step (rad).
+    pub outer_rad: f64,
+}
+
+impl TurnLimits {
+    /// The defaults (25 and 15 degrees) used when a robot file gives none.
+    pub const DEFAULT_INNER_DEG: f64 = 25.0;
+    /// See [`TurnLimits::DEFAULT_INNER_DEG`].
+    pub const DEFAULT_OUTER_DEG: f64 = 15.0;
+
+    /// The defaults.
+    pub fn default_limits() -> Self {
+        TurnLimits {
+            inner_rad: Self::DEFAULT_INNER_DEG.to_radians(),
+            outer_rad: Self::DEFAULT_OUTER_DEG.to_radians(),
+        }
+    }
+
+    /// The allowed change of heading `yaw(swing) - yaw(stance)` standing on `stance`.
+    pub fn range(&self, stance: Side) -> Interval {
+        match stance {
+            Side::Right => Interval::new(-self.outer_rad, self.inner_rad),
+            Side::Left => Interval::new(-self.inner_rad, self.outer_rad),
+        }
+    }
+}
+
+impl Default for TurnLimits {
+    fn default() -> Self {
+        Self::default_limits()
+    }
+}
+
 /// Physical parameters of one biped, as the method uses them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Robot {
@@ -122,6 +169,9 @@ pub struct Robot {
     /// Largest height difference between consecutive footholds (m). Defaults to the width of
     /// [`Robot::height_m`], the most for which (23) can hold over both feet in double support.
     pub max_step_rise_m: f64,
+    /// Turning limits per step (rad): the largest change of heading between consecutive
+    /// feet, `yaw(swing) - yaw(stance)` measured from the stance foot (issue 16).
+    pub turn: TurnLimits,
     /// Free-text provenance of the numbers (which table, which scaling).
     pub source: String,
 }
@@ -172,6 +222,7 @@ impl Robot {
             omega_per_s: Interval::new(3.4, 5.1),
             height_m: Interval::new(0.51, 0.71),
             max_step_rise_m: 0.2,
+            turn: TurnLimits::default_limits(),
             source: "paper Table I; T, z_c from Section VII-A; u = 0.6 (docs/method.md section 10)"
                 .into(),
         }
@@ -395,6 +446,24 @@ impl Robot {
                 ),
             ));
         }
+        for (v, key) in [
+            (self.turn.inner_rad, "turn_inner_max_deg"),
+            (self.turn.outer_rad, "turn_outer_max_deg"),
+        ] {
+            if !(v.is_finite() && (0.0..=std::f64::consts::FRAC_PI_2).contains(&v)) {
+                return Err((
+                    "step_limits",
+                    key,
+                    InputError::field(
+                        format!("step_limits.{key}"),
+                        format!(
+                            "must lie in [0, 90] degrees (the change of heading of one step), got {}",
+                            v.to_degrees()
+                        ),
+                    ),
+                ));
+            }
+        }
         if !self
             .step_length_m
             .contains(self.nominal_step_length_m, 1e-12)
@@ -501,6 +570,10 @@ struct StepTable {
     width_max_m: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     max_rise_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    turn_inner_max_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    turn_outer_max_deg: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -550,6 +623,18 @@ impl RobotFile {
             foot_y_right_m: Interval::new(self.foot.y_min_m, self.foot.y_max_m),
             omega_per_s: Interval::new(self.omega.min_per_s, self.omega.max_per_s),
             max_step_rise_m: self.step_limits.max_rise_m.unwrap_or(height.width()),
+            turn: TurnLimits {
+                inner_rad: self
+                    .step_limits
+                    .turn_inner_max_deg
+                    .unwrap_or(TurnLimits::DEFAULT_INNER_DEG)
+                    .to_radians(),
+                outer_rad: self
+                    .step_limits
+                    .turn_outer_max_deg
+                    .unwrap_or(TurnLimits::DEFAULT_OUTER_DEG)
+                    .to_radians(),
+            },
             height_m: height,
             source: self.source,
         }
@@ -574,6 +659,8 @@ impl RobotFile {
                 width_min_m: r.step_width_right_m.min,
                 width_max_m: r.step_width_right_m.max,
                 max_rise_m: Some(r.max_step_rise_m),
+                turn_inner_max_deg: Some(r.turn.inner_rad.to_degrees()),
+                turn_outer_max_deg: Some(r.turn.outer_rad.to_degrees()),
             },
             foot: FootTable {
                 x_min_m: r.foot_x_m.min,

@@ -398,6 +398,7 @@ fn check_footholds(
             current: b.pos(),
             next: c.pos(),
             support: b.side,
+            yaw: [0.0; 3],
         };
         if let Err(e) = triple.check_reachable(robot) {
             let (f, from) = if e.field.as_deref() == Some("current") {
