@@ -15,8 +15,9 @@ ETA = ["cx", "cy", "cz", "dcx", "dcy", "dcz", "ddcx", "ddcy", "ddcz"]
 
 
 def read_plan_csv(path: Path) -> dict[str, list[str]]:
+    # The printed strings, for comparing characters (the units line skipped).
     with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     assert rows, path
     return {k: [r[k] for r in rows] for k in rows[0]}
 
@@ -43,7 +44,8 @@ def check_samples_equal_csv(plan: sg.Plan, table: dict[str, list[str]]) -> None:
         # plan.csv rounds to `digits` decimals: the values agree to half its last digit
         # (and 1e-12 of arithmetic) and print to the same characters.
         assert np.max(np.abs(values - printed)) <= 0.5 * 10.0**-digits + 1e-12, name
-        ours = [f"{v:.{digits}f}" for v in values]
+        # The house format writes a value that rounds to zero without its sign.
+        ours = [f"{v:.{digits}f}".replace(f"-{0:.{digits}f}", f"{0:.{digits}f}") for v in values]
         assert ours == table[name], name
     assert list(s["phase"]) == table["phase"]
 
