@@ -697,6 +697,7 @@ fn from_c_footholds(f: &sg_footholds) -> Result<Footholds, Failure> {
         current: v(f.current),
         next: v(f.next),
         support: side(f.support, "support")?,
+        yaw: [0.0; 3],
     })
 }
 

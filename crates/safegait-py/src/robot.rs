@@ -225,6 +225,7 @@ impl PyFootholds {
                 current: c.into(),
                 next: n.into(),
                 support: side(py, support)?,
+                yaw: [0.0; 3],
             },
             task: None,
         })

@@ -1088,6 +1088,7 @@ fn random_footholds(rng: &mut Rng, r: &Robot, inset: f64) -> Footholds {
         current: Vector3::new(ox + l1, oy, z0 + h1),
         next: Vector3::new(ox + l1 + l2, oy + w2, z0 + h1 + h2),
         support: Side::Right,
+        yaw: [0.0; 3],
     };
     if rng.uniform() < 0.5 { f.mirrored() } else { f }
 }

@@ -148,6 +148,7 @@ mod sim {
             center: Vector3::zeros(),
             rect_x: Interval::new(-1.0, 1.0),
             rect_y: Interval::new(-1.0, 1.0),
+            yaw: 0.0,
         })
     }
 
@@ -223,6 +224,7 @@ mod sim {
             center: Vector3::new(0.0, 0.1, 0.0),
             rect_x: Interval::new(-0.11, 0.15),
             rect_y: Interval::new(-0.08, 0.08),
+            yaw: 0.0,
         };
         let b = Foot {
             center: Vector3::new(0.2, -0.1, 0.0),
@@ -308,6 +310,7 @@ mod sim {
             center: Vector3::new(0.5, -0.1, 0.0),
             rect_x: r.foot_x_m,
             rect_y: r.foot_y(Side::Right),
+            yaw: 0.0,
         };
         let poly = Polygon::of_foot(&foot);
         let info = StanceInfo {

@@ -277,7 +277,7 @@ mod tests {
             for (k, c) in a.corners().iter().enumerate() {
                 let (lx, ly) = [(-0.11, -0.08), (0.15, -0.08), (0.15, 0.08), (-0.11, 0.08)][k];
                 let d = (c - Vector2::new(a.center.x, a.center.y)).norm();
-                assert!((d - (lx * lx + ly * ly as f64).sqrt()).abs() < 1e-12);
+                assert!((d - f64::sqrt(lx * lx + ly * ly)).abs() < 1e-12);
                 assert!(a.contains(*c, 1e-12));
             }
             let hull = Polygon::of_feet(&a, &b);

@@ -223,6 +223,7 @@ pub fn footholds_strategy() -> impl Strategy<Value = Footholds> {
                 current: Vector3::new(l1, 0.0, h1),
                 next: Vector3::new(l1 + l2, w2, h1 + h2),
                 support: Side::Right,
+                yaw: [0.0; 3],
             };
             if left { f.mirrored() } else { f }
         })
