@@ -41,7 +41,8 @@ pub enum FallReason {
     DcmOutsideCaptureRegion {
         /// DCM `[x, y]` (m).
         dcm: [f64; 2],
-        /// Viable region of the stance foot, x then y (absolute, m).
+        /// Viable region of the stance foot, x then y (absolute, m; for a turned stance foot
+        /// along its axes, about its centre: [`stance_region`]).
         region: [[f64; 2]; 2],
     },
     /// `c_z - d_z` of a foot in contact left the height limits (23).
@@ -120,7 +121,10 @@ pub struct StanceInfo<'a> {
     pub step_time: f64,
 }
 
-/// [`viable_capture_region`] of a stance foot, absolute x and y.
+/// [`viable_capture_region`] of a stance foot, absolute x and y for a foot of heading 0;
+/// for a turned foot, along its own axes about its centre (the region is built in the
+/// stance foot's frame and turned with it: a point `p` is inside when `d + R(-yaw)(p - d)`
+/// is).
 pub fn stance_region(robot: &Robot, info: &StanceInfo<'_>, n_steps: usize) -> [Interval; 2] {
     let side = info.stance_side;
     let rx = viable_capture_region(
@@ -177,7 +181,15 @@ pub fn check_fall(
         return None;
     }
     let region = stance_region(robot, info, n_steps);
-    if region[0].contains(xi.x, 0.0) && region[1].contains(xi.y, 0.0) {
+    // The region is built in the stance foot's frame (its heading included).
+    let q = if info.stance.yaw == 0.0 {
+        [xi.x, xi.y]
+    } else {
+        let c = info.stance.center;
+        let l = info.stance.to_local(xi);
+        [c.x + l.x, c.y + l.y]
+    };
+    if region[0].contains(q[0], 0.0) && region[1].contains(q[1], 0.0) {
         return None;
     }
     Some(FallReason::DcmOutsideCaptureRegion {
@@ -193,5 +205,8 @@ pub fn check_fall(
 /// the sole.
 pub fn is_stopped(foot: &Foot, speed: f64, dcm: Option<Vector2<f64>>, speed_tol: f64) -> bool {
     let Some(xi) = dcm else { return false };
+    if foot.yaw != 0.0 {
+        return speed < speed_tol && foot.contains(xi, 0.0);
+    }
     speed < speed_tol && foot.x_range().contains(xi.x, 0.0) && foot.y_range().contains(xi.y, 0.0)
 }

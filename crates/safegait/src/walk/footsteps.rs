@@ -12,7 +12,17 @@
 //!   (step-over-step, one foot per stair);
 //! - `stones`: one step per entry of `heights_m`, `length_m` forward, landing at that
 //!   absolute height (stepping stones, non-coplanar terrain);
-//! - `foothold`: one explicit foothold `(x, y, z)` with an optional side check.
+//! - `turn`: `count` steps that turn the heading by `angle` in total, `length_m` forward
+//!   each (0: on the spot), the steps of the inner foot (opening the feet) and of the outer
+//!   foot (closing them) sharing the angle in proportion to the robot's turning limits;
+//! - `arc`: steps along a circle of `radius_m` through `angle`, each a `turn` step whose
+//!   length is the chord of the centre line;
+//! - `foothold`: one explicit foothold `(x, y, z)` and heading `yaw`, with an optional side
+//!   check.
+//!
+//! Headings (issue 16): every step is made in the frame of the stance foot (its heading
+//! included): `straight`, `stairs` and `stones` advance along the stance foot's heading and
+//! keep it. With every heading 0 the positions are computed exactly as before headings.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -53,11 +63,83 @@ pub enum Segment {
         /// Absolute heights of the stones (m).
         heights: Vec<f64>,
     },
+    /// `count` steps turning the heading by `angle` in total (turns of the inner and outer
+    /// foot's steps in `inner : outer`, [`turn_steps`]).
+    Turn {
+        /// Number of steps.
+        count: usize,
+        /// Total change of heading (rad, positive = to the left).
+        angle: f64,
+        /// Advance of the centre line per step (m).
+        length: f64,
+        /// Lateral distance between the feet (m).
+        width: f64,
+        /// The robot's turning limits (the share of each foot).
+        limits: crate::model::TurnLimits,
+    },
+    /// Steps along a circle of the centre line (a `Turn` whose step lengths are the chords).
+    Arc {
+        /// Radius of the centre line (m).
+        radius: f64,
+        /// Total change of heading (rad, positive = to the left).
+        angle: f64,
+        /// Lateral distance between the feet (m).
+        width: f64,
+        /// Number of steps.
+        count: usize,
+        /// The robot's turning limits (the share of each foot).
+        limits: crate::model::TurnLimits,
+    },
     /// One explicit foothold.
     Foothold {
         /// Position (m).
         position: Vector3<f64>,
+        /// Heading (rad).
+        yaw: f64,
     },
+}
+
+/// The heading changes of `count` turning steps by `angle` in total, the first made standing
+/// on `stance`: a step of the inner foot (the left foot in a left turn) turns by
+/// `k inner`, one of the outer foot by `k outer`, with one `k` for the whole turn (so both
+/// feet use the same share of their limits). `None` when `k > 1` (the turn needs more
+/// steps than `count` within the limits).
+pub fn turn_steps(
+    count: usize,
+    angle: f64,
+    stance: Side,
+    limits: &crate::model::TurnLimits,
+) -> Option<Vec<f64>> {
+    // Standing on the right foot, a left turn (angle > 0) is a step of the inner (left)
+    // foot; the sides alternate.
+    let inner_first = (angle > 0.0) == (stance == Side::Right);
+    let lims: Vec<f64> = (0..count)
+        .map(|k| {
+            if (k % 2 == 0) == inner_first {
+                limits.inner_rad
+            } else {
+                limits.outer_rad
+            }
+        })
+        .collect();
+    let total: f64 = lims.iter().sum();
+    if angle == 0.0 {
+        return Some(vec![0.0; count]);
+    }
+    let k = angle.abs() / total;
+    if !(k.is_finite() && k <= 1.0 + 1e-12) {
+        return None;
+    }
+    Some(lims.iter().map(|l| angle.signum() * k * l).collect())
+}
+
+/// `v` turned by `yaw` (exactly `v` for yaw 0).
+fn rotate(yaw: f64, v: [f64; 2]) -> [f64; 2] {
+    if yaw == 0.0 {
+        return v;
+    }
+    let (s, c) = yaw.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
 impl Segment {
@@ -67,6 +149,8 @@ impl Segment {
             Segment::Straight { .. } => "straight",
             Segment::Stairs { .. } => "stairs",
             Segment::Stones { .. } => "stones",
+            Segment::Turn { .. } => "turn",
+            Segment::Arc { .. } => "arc",
             Segment::Foothold { .. } => "foothold",
         }
     }
@@ -74,7 +158,10 @@ impl Segment {
     /// Number of footholds the segment generates.
     pub fn len(&self) -> usize {
         match self {
-            Segment::Straight { count, .. } | Segment::Stairs { count, .. } => *count,
+            Segment::Straight { count, .. }
+            | Segment::Stairs { count, .. }
+            | Segment::Turn { count, .. }
+            | Segment::Arc { count, .. } => *count,
             Segment::Stones { heights, .. } => heights.len(),
             Segment::Foothold { .. } => 1,
         }
@@ -121,6 +208,8 @@ pub struct Foothold {
     pub index: usize,
     /// Centre of the sole (world frame, m).
     pub position: [f64; 3],
+    /// Heading (rad about z, 0 = facing +x).
+    pub yaw: f64,
     /// Which foot stands here.
     pub side: Side,
     /// Timing of the step that lands here (the initial feet carry the default timing).
@@ -139,7 +228,8 @@ impl Foothold {
 }
 
 /// Generate the footholds: the two initial feet at `start` (the midpoint between them),
-/// `width` apart, `support` being foothold 1, then every segment in order. `timing[s]` is
+/// `width` apart, `support` being foothold 1, both with heading 0, then every segment in
+/// order. `timing[s]` is
 /// the timing of segment `s`; `default` that of the initial feet. Heights are filled with
 /// `com_height` (crouch/stretch are applied afterwards).
 pub fn generate(
@@ -154,11 +244,12 @@ pub fn generate(
     let mut out = Vec::new();
     // Foothold 1 is `support`: right support stands at -w/2 (docs/method.md section 1).
     let half = support.y_sign() * width / 2.0;
-    let push = |out: &mut Vec<Foothold>, p: Vector3<f64>, side, timing, origin| {
+    let push = |out: &mut Vec<Foothold>, p: Vector3<f64>, yaw: f64, side, timing, origin| {
         let index = out.len();
         out.push(Foothold {
             index,
             position: [p.x, p.y, p.z],
+            yaw,
             side,
             timing,
             com_height_m: com_height,
@@ -172,6 +263,7 @@ pub fn generate(
     push(
         &mut out,
         start + Vector3::new(0.0, half, 0.0),
+        0.0,
         support.other(),
         default,
         initial,
@@ -179,6 +271,7 @@ pub fn generate(
     push(
         &mut out,
         start - Vector3::new(0.0, half, 0.0),
+        0.0,
         support,
         default,
         Origin {
@@ -188,34 +281,82 @@ pub fn generate(
     );
     for (s, seg) in segments.iter().enumerate() {
         let tm = timing.get(s).copied().unwrap_or(default);
+        // The heading change of each turning step, from the stance of the segment's first
+        // step (beyond the limits: shared equally, for the reach check to refuse by name).
+        let turns = match seg {
+            Segment::Turn {
+                count,
+                angle,
+                limits,
+                ..
+            }
+            | Segment::Arc {
+                count,
+                angle,
+                limits,
+                ..
+            } => {
+                let stance = out.last().map(|f| f.side).unwrap_or(support);
+                turn_steps(*count, *angle, stance, limits)
+                    .unwrap_or_else(|| vec![*angle / *count as f64; *count])
+            }
+            _ => Vec::new(),
+        };
         for k in 0..seg.len() {
             let Some(last) = out.last().copied() else {
                 break;
             };
             let stance = last.side;
             let lp = last.pos();
-            // The swing foot lands on the other side of the stance foot.
-            let lateral = |w: f64| lp.y + stance.y_sign() * w;
-            let p = match seg {
+            let sy = stance.y_sign();
+            // A step of (forward, lateral) in the stance foot's frame.
+            let step = |fwd: f64, w: f64, dz: f64| {
+                let d = rotate(last.yaw, [fwd, sy * w]);
+                Vector3::new(lp.x + d[0], lp.y + d[1], lp.z + dz)
+            };
+            // A turning step: the centre line from the stance foot's side, `fwd` along the
+            // mean heading of the two feet, then the swing foot's side of its new heading.
+            let turning = |fwd: f64, w: f64, turn: f64| {
+                let yaw = last.yaw + turn;
+                let a = rotate(last.yaw, [0.0, sy * w / 2.0]);
+                let b = rotate(last.yaw + turn / 2.0, [fwd, 0.0]);
+                let c = rotate(yaw, [0.0, sy * w / 2.0]);
+                (
+                    Vector3::new(lp.x + a[0] + b[0] + c[0], lp.y + a[1] + b[1] + c[1], lp.z),
+                    yaw,
+                )
+            };
+            let (p, yaw) = match seg {
                 Segment::Straight {
                     length,
                     width,
                     rise,
                     ..
-                } => Vector3::new(lp.x + length, lateral(*width), lp.z + rise),
+                } => (step(*length, *width, *rise), last.yaw),
                 Segment::Stairs {
                     rise, run, width, ..
-                } => Vector3::new(lp.x + run, lateral(*width), lp.z + rise),
+                } => (step(*run, *width, *rise), last.yaw),
                 Segment::Stones {
                     length,
                     width,
                     heights,
-                } => Vector3::new(lp.x + length, lateral(*width), heights[k]),
-                Segment::Foothold { position } => *position,
+                } => {
+                    let mut p = step(*length, *width, 0.0);
+                    p.z = heights[k];
+                    (p, last.yaw)
+                }
+                Segment::Turn { length, width, .. } => turning(*length, *width, turns[k]),
+                Segment::Arc { radius, width, .. } => turning(
+                    2.0 * radius * (turns[k] / 2.0).sin().abs(),
+                    *width,
+                    turns[k],
+                ),
+                Segment::Foothold { position, yaw } => (*position, *yaw),
             };
             push(
                 &mut out,
                 p,
+                yaw,
                 stance.other(),
                 tm,
                 Origin {

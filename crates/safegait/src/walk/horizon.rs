@@ -150,7 +150,7 @@ pub fn plan_cycle(
             current: b.pos(),
             next: c.pos(),
             support: b.side,
-            yaw: [0.0; 3],
+            yaw: [a.yaw, b.yaw, c.yaw],
         },
         initial_state: state,
         com_heights_m: Some([a.com_height_m, b.com_height_m, c.com_height_m]),

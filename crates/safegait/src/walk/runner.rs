@@ -583,13 +583,18 @@ impl<'a> Walker<'a> {
             .metrics
             .saturation
             .max((cmd.cop_unclamped - cmd.input.cop).norm());
-        let bounds = if hold {
-            [next.x_range(), next.y_range()]
+        // Along the axes of the region's frame (the world's for heading 0, eqs. 19-22).
+        let (bounds, bounds_phase) = if hold {
+            (next.ranges_in(next.yaw), Phase::Ss2)
         } else {
-            plan.dcm_bounds(tau)
+            (plan.dcm_bounds(tau), phase)
         };
         if let Some(xi) = dcm {
-            let d = distance_outside(bounds[0], xi.x).max(distance_outside(bounds[1], xi.y));
+            let d = if crate::constraints::dcm::region_yaw(cons, bounds_phase) == 0.0 {
+                distance_outside(bounds[0], xi.x).max(distance_outside(bounds[1], xi.y))
+            } else {
+                crate::constraints::dcm::distance_outside(cons, bounds_phase, bounds, [xi.x, xi.y])
+            };
             self.metrics.dcm_outside = self.metrics.dcm_outside.max(d);
         }
         if !hold && tau_ticks == ((td / TICK_S).round() as u64) {

@@ -72,6 +72,9 @@ pub(super) struct StepsTable {
     pub(super) y: Option<f64>,
     pub(super) z: Option<f64>,
     pub(super) side: Option<Side>,
+    pub(super) angle_deg: Option<f64>,
+    pub(super) radius_m: Option<f64>,
+    pub(super) yaw: Option<f64>,
     pub(super) step_time_s: Option<f64>,
     pub(super) double_support_ratio: Option<f64>,
 }

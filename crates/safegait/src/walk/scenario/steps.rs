@@ -198,6 +198,8 @@ fn axis_keys(kind: &str) -> [&'static str; 3] {
         "stairs" => ["run_m", "width_m", "rise_m"],
         "stones" => ["length_m", "width_m", "heights_m"],
         "foothold" => ["x", "y", "z"],
+        "turn" => ["length_m", "width_m", "angle_deg"],
+        "arc" => ["radius_m", "width_m", "angle_deg"],
         _ => ["length_m", "width_m", "rise_m"],
     }
 }
@@ -216,17 +218,21 @@ fn parse_segment(
         "straight" => &["count", "length_m", "width_m", "rise_m"],
         "stairs" => &["count", "rise_m", "run_m", "width_m"],
         "stones" => &["length_m", "width_m", "heights_m"],
-        "foothold" => &["x", "y", "z", "side"],
+        "foothold" => &["x", "y", "z", "yaw", "side"],
+        "turn" => &["count", "angle_deg", "length_m", "width_m"],
+        "arc" => &["radius_m", "angle_deg", "width_m", "count"],
         other => {
             return Err(loc.err(
                 t,
                 o,
                 "kind",
-                format!("unknown kind {other:?}; expected straight, stairs, stones or foothold"),
+                format!(
+                    "unknown kind {other:?}; expected straight, stairs, stones, turn, arc or foothold"
+                ),
             ));
         }
     };
-    let given: [(&str, bool); 10] = [
+    let given: [(&str, bool); 13] = [
         ("count", s.count.is_some()),
         ("length_m", s.length_m.is_some()),
         ("width_m", s.width_m.is_some()),
@@ -237,6 +243,9 @@ fn parse_segment(
         ("y", s.y.is_some()),
         ("z", s.z.is_some()),
         ("side", s.side.is_some()),
+        ("angle_deg", s.angle_deg.is_some()),
+        ("radius_m", s.radius_m.is_some()),
+        ("yaw", s.yaw.is_some()),
     ];
     for (key, present) in given {
         if present && !used.contains(&key) {
@@ -310,8 +319,78 @@ fn parse_segment(
                 heights,
             }
         }
+        "turn" => {
+            let count = count(s.count)?;
+            let angle = need(s.angle_deg, "angle_deg")?.to_radians();
+            // Both orders of inner and outer steps must fit the limits.
+            let worst = (count.div_ceil(2) as f64) * robot.turn.inner_rad.min(robot.turn.outer_rad)
+                + ((count / 2) as f64) * robot.turn.inner_rad.max(robot.turn.outer_rad);
+            if angle.abs() > worst + 1e-12 {
+                return Err(loc.err(
+                    t,
+                    o,
+                    "count",
+                    format!(
+                        "{count} steps cannot turn by {:.2} deg within the robot's turning limits (inner {:.2}, outer {:.2} deg per step): at most {:.2} deg",
+                        angle.to_degrees(),
+                        robot.turn.inner_rad.to_degrees(),
+                        robot.turn.outer_rad.to_degrees(),
+                        worst.to_degrees()
+                    ),
+                ));
+            }
+            Segment::Turn {
+                count,
+                angle,
+                length: match s.length_m {
+                    Some(v) => finite(loc, t, o, "length_m", v)?,
+                    None => 0.0,
+                },
+                width,
+                limits: robot.turn,
+            }
+        }
+        "arc" => {
+            let radius = finite_positive(loc, t, o, "radius_m", need(s.radius_m, "radius_m")?)?;
+            let angle = need(s.angle_deg, "angle_deg")?.to_radians();
+            let (lo, hi) = (
+                robot.turn.inner_rad.min(robot.turn.outer_rad),
+                robot.turn.inner_rad.max(robot.turn.outer_rad),
+            );
+            // Fewest steps whose turns fit the limits in either order and whose centre line
+            // advances at most the nominal step length per step.
+            let fits = |n: usize| {
+                (n.div_ceil(2) as f64) * lo + ((n / 2) as f64) * hi >= angle.abs() - 1e-12
+                    && radius * angle.abs() / n as f64 <= robot.nominal_step_length_m.max(1e-3)
+            };
+            let count = match s.count {
+                Some(_) => count(s.count)?,
+                None => match (1..=10_000).find(|&n| fits(n)) {
+                    Some(n) => n,
+                    None => {
+                        return Err(loc.err(
+                            t,
+                            o,
+                            "angle_deg",
+                            "the arc needs more than 10000 steps; give count",
+                        ));
+                    }
+                },
+            };
+            Segment::Arc {
+                radius,
+                angle,
+                width,
+                count,
+                limits: robot.turn,
+            }
+        }
         _ => Segment::Foothold {
             position: Vector3::new(need(s.x, "x")?, need(s.y, "y")?, need(s.z, "z")?),
+            yaw: match s.yaw {
+                Some(v) => finite(loc, t, o, "yaw", v)?,
+                None => 0.0,
+            },
         },
     };
     let timing = check_timing(
@@ -398,7 +477,7 @@ fn check_footholds(
             current: b.pos(),
             next: c.pos(),
             support: b.side,
-            yaw: [0.0; 3],
+            yaw: [a.yaw, b.yaw, c.yaw],
         };
         if let Err(e) = triple.check_reachable(robot) {
             let (f, from) = if e.field.as_deref() == Some("current") {
@@ -406,8 +485,11 @@ fn check_footholds(
             } else {
                 (c, b)
             };
-            // Which coordinate is out of reach (for the line of its key).
-            let l = f.pos() - from.pos();
+            // Which coordinate is out of reach (for the line of its key), in the stance
+            // foot's frame.
+            let lw = f.pos() - from.pos();
+            let lxy = crate::model::reach::in_frame(from.yaw, [lw.x, lw.y]);
+            let l = Vector3::new(lxy[0], lxy[1], lw.z);
             let axis = if !robot.step_length_m.contains(l.x, 1e-12) {
                 0
             } else if !robot.step_width(from.side).contains(l.y, 1e-12) {
