@@ -56,6 +56,7 @@ pub fn plan_json(
                 "current": [f.current.x, f.current.y, f.current.z],
                 "next": [f.next.x, f.next.y, f.next.z],
                 "support": f.support.name(),
+                "yaw": f.yaw,
             }),
         );
         obj.insert("paper".into(), paper_json(task));
@@ -218,7 +219,7 @@ pub fn reference_csv(skill: &Skill, plan: &Plan) -> String {
     out.finish()
 }
 
-/// `footholds.csv`: name, x, y, z (m), foot side.
+/// `footholds.csv`: name, x, y, z (m), foot side, heading yaw (rad).
 pub fn footholds_csv(plan: &Plan) -> String {
     let fh = &plan.footholds;
     let mut out = CsvText::new(&[
@@ -227,13 +228,21 @@ pub fn footholds_csv(plan: &Plan) -> String {
         ("y", "m"),
         ("z", "m"),
         ("foot", "-"),
+        ("yaw", "rad"),
     ]);
-    for (name, p, side) in [
-        ("previous", fh.previous, fh.support.other()),
-        ("current", fh.current, fh.support),
-        ("next", fh.next, fh.support.other()),
+    for (name, p, side, yaw) in [
+        ("previous", fh.previous, fh.support.other(), fh.yaw[0]),
+        ("current", fh.current, fh.support, fh.yaw[1]),
+        ("next", fh.next, fh.support.other(), fh.yaw[2]),
     ] {
-        out.row((s(name), f(p.x, 6), f(p.y, 6), f(p.z, 6), s(side.name())));
+        out.row((
+            s(name),
+            f(p.x, 6),
+            f(p.y, 6),
+            f(p.z, 6),
+            s(side.name()),
+            f(yaw, 6),
+        ));
     }
     out.finish()
 }

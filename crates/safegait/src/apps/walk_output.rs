@@ -109,7 +109,7 @@ pub fn trajectory_csv(result: &WalkResult) -> String {
 
 /// `footsteps.csv`: every foothold of the scenario with its side, the timing of the step
 /// that lands on it, the nominal CoM height above it, the generator segment, and whether
-/// the walk put a foot on it (`true`/`false`).
+/// the walk put a foot on it (`true`/`false`), and its heading `yaw` (rad).
 pub fn footsteps_csv(scenario: &Scenario, result: &WalkResult) -> String {
     let used = used_footholds(result);
     let mut out = CsvText::new(&[
@@ -123,6 +123,7 @@ pub fn footsteps_csv(scenario: &Scenario, result: &WalkResult) -> String {
         ("com_height_m", "m"),
         ("segment", "-"),
         ("taken", "-"),
+        ("yaw", "rad"),
     ]);
     for fh in &scenario.footholds {
         let seg = fh
@@ -141,6 +142,7 @@ pub fn footsteps_csv(scenario: &Scenario, result: &WalkResult) -> String {
             f(fh.com_height_m, 6),
             s(seg),
             Cell::Bool(fh.index < used),
+            f(fh.yaw, 6),
         ));
     }
     out.finish()

@@ -374,10 +374,10 @@ pub fn top_view_panel(plan: &Plan) -> Panel {
     let mean_y = feet.iter().map(|f| f.0.center.y).sum::<f64>() / 3.0;
     for (foot, color, name, side) in feet {
         let (xr, yr) = (foot.x_range(), foot.y_range());
-        p.rect(
+        // The sole turned by its heading (the same corners as the rectangle for yaw 0).
+        p.polygon(
             "",
-            (xr.min, xr.max),
-            (yr.min, yr.max),
+            foot.corners().iter().map(|v| (v.x, v.y)).collect(),
             Some(alpha(color, 0.16)),
             Some(Stroke::new(opaque(color), 2, super::figure::Dash::Solid)),
         );

@@ -205,16 +205,21 @@ pub fn walk_figures(scenario: &Scenario, result: &WalkResult) -> Vec<(String, Fi
     let mut top = Panel::new("Top view", "x (m)", "y (m)");
     for fh in &scenario.footholds {
         let ry = r.foot_y(fh.side);
-        let p = fh.position;
         let (label, color) = if fh.index < used.len() {
             (labels::SOLE, style::FOOT_CURRENT)
         } else {
             (labels::SOLE_UNUSED, style::FOOT_PREVIOUS)
         };
-        top.rect(
+        // The sole turned by the foothold's heading (the rectangle itself for yaw 0).
+        let sole = crate::constraints::geometry::Foot {
+            center: fh.pos(),
+            rect_x: r.foot_x_m,
+            rect_y: ry,
+            yaw: fh.yaw,
+        };
+        top.polygon(
             label,
-            (p[0] + r.foot_x_m.min, p[0] + r.foot_x_m.max),
-            (p[1] + ry.min, p[1] + ry.max),
+            sole.corners().iter().map(|v| (v.x, v.y)).collect(),
             Some(alpha(color, 0.14)),
             Some(Stroke::new(opaque(color), 1, Dash::Solid)),
         );

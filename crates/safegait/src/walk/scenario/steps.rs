@@ -263,6 +263,12 @@ fn parse_segment(
     }
     let width = match s.width_m {
         Some(w) => finite_positive(loc, t, o, "width_m", w)?,
+        // Turning steps open the feet (heel or toe swings towards the other sole): by
+        // default they use the middle of the robot's width range.
+        None if matches!(s.kind.as_str(), "turn" | "arc") => {
+            let r = robot.step_width(Side::Right);
+            default_width.max(0.5 * (r.min + r.max))
+        }
         None => default_width,
     };
     let count = |c: Option<usize>| -> Result<usize, InputError> {
