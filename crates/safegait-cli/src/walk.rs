@@ -16,7 +16,7 @@ use crate::EXIT_UNSAFE;
 #[derive(Args, Debug)]
 pub struct WalkArgs {
     /// Scenario: a built-in name (stone, stairs, stretch, coman-stairs, coman-brake,
-    /// coman-push) or a scenario TOML file (see docs/scenarios.md). Default: stairs.
+    /// coman-push, turn, circle, coman-turn) or a scenario TOML file (see docs/scenarios.md). Default: stairs.
     #[arg(value_name = "SCENARIO", default_value = "stairs")]
     pub scenario: String,
     /// Write trajectory.csv, footsteps.csv, plans.csv, walk.json, SVG plots and index.html

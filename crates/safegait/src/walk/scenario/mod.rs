@@ -27,7 +27,7 @@ use super::footsteps::{Foothold, StepTiming};
 use file::{Loc, ScenarioFile};
 
 /// Names of the built-in scenarios.
-pub const BUILTIN: [&str; 7] = [
+pub const BUILTIN: [&str; 10] = [
     "stone",
     "stairs",
     "stretch",
@@ -35,6 +35,9 @@ pub const BUILTIN: [&str; 7] = [
     "coman-stairs",
     "coman-brake",
     "coman-push",
+    "turn",
+    "circle",
+    "coman-turn",
 ];
 
 /// The text of a built-in scenario (`scenarios/<name>.toml`, embedded).
@@ -47,6 +50,9 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "coman-stairs" => include_str!("../../../scenarios/coman-stairs.toml"),
         "coman-brake" => include_str!("../../../scenarios/coman-brake.toml"),
         "coman-push" => include_str!("../../../scenarios/coman-push.toml"),
+        "turn" => include_str!("../../../scenarios/turn.toml"),
+        "circle" => include_str!("../../../scenarios/circle.toml"),
+        "coman-turn" => include_str!("../../../scenarios/coman-turn.toml"),
         _ => return None,
     })
 }

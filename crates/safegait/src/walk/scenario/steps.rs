@@ -263,9 +263,10 @@ fn parse_segment(
     }
     let width = match s.width_m {
         Some(w) => finite_positive(loc, t, o, "width_m", w)?,
-        // Turning steps open the feet (heel or toe swings towards the other sole): by
-        // default they use the middle of the robot's width range.
-        None if matches!(s.kind.as_str(), "turn" | "arc") => {
+        // Turning on the spot opens the feet by up to the inner limit (the heel of the
+        // opening foot swings towards the other sole): by default such steps use the middle
+        // of the robot's width range. Arcs turn a little per step and keep the walk's width.
+        None if s.kind == "turn" => {
             let r = robot.step_width(Side::Right);
             default_width.max(0.5 * (r.min + r.max))
         }
