@@ -206,8 +206,19 @@ fn vec3(py: Python<'_>, v: [f64; 3]) -> Py<PyAny> {
     PyArray1::from_vec(py, v.to_vec()).into_any().unbind()
 }
 
+/// A foothold from an array-like of 3 (`[x, y, z]`, heading 0) or 4 (`[x, y, z, yaw]`, the
+/// heading in radians).
+fn foothold(py: Python<'_>, obj: &Bound<'_, PyAny>, field: &str) -> PyResult<([f64; 3], f64)> {
+    let what = "[x, y, z] in metres or [x, y, z, yaw] with yaw in radians";
+    if obj.len().ok() == Some(4) {
+        let v: [f64; 4] = finite_array(py, obj, field, what)?;
+        return Ok(([v[0], v[1], v[2]], v[3]));
+    }
+    Ok((finite_array(py, obj, field, what)?, 0.0))
+}
+
 impl PyFootholds {
-    /// Footholds from three array-likes of 3 and a side name.
+    /// Footholds from three array-likes of 3 or 4 and a side name.
     pub fn from_args(
         py: Python<'_>,
         previous: &Bound<'_, PyAny>,
@@ -215,17 +226,16 @@ impl PyFootholds {
         next: &Bound<'_, PyAny>,
         support: &str,
     ) -> PyResult<Self> {
-        let what = "[x, y, z] in metres";
-        let p: [f64; 3] = finite_array(py, previous, "previous", what)?;
-        let c: [f64; 3] = finite_array(py, current, "current", what)?;
-        let n: [f64; 3] = finite_array(py, next, "next", what)?;
+        let (p, yp) = foothold(py, previous, "previous")?;
+        let (c, yc) = foothold(py, current, "current")?;
+        let (n, yn) = foothold(py, next, "next")?;
         Ok(PyFootholds {
             inner: safegait::Footholds {
                 previous: p.into(),
                 current: c.into(),
                 next: n.into(),
                 support: side(py, support)?,
-                yaw: [0.0; 3],
+                yaw: [yp, yc, yn],
             },
             task: None,
         })
@@ -280,6 +290,11 @@ impl PyFootholds {
     #[getter]
     fn next(&self, py: Python<'_>) -> Py<PyAny> {
         vec3(py, self.inner.next.into())
+    }
+    /// Headings of previous, current and next (rad about z, 0 = facing +x), shape (3,).
+    #[getter]
+    fn yaw(&self, py: Python<'_>) -> Py<PyAny> {
+        vec3(py, self.inner.yaw)
     }
     /// `"right"` or `"left"`: the foot on `current`.
     #[getter]

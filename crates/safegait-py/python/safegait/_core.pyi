@@ -184,7 +184,8 @@ class Footholds:
 
     ``previous`` (d^{i-1}): where the swing foot lifts off; ``current`` (d^i): the support
     foot of the first step; ``next`` (d^{i+1}): where the swing foot lands and the robot must
-    be able to stop.
+    be able to stop. Each is ``[x, y, z]`` (heading 0) or ``[x, y, z, yaw]`` with the foot's
+    heading in radians about z (0 = facing +x).
     """
 
     def __init__(
@@ -205,6 +206,9 @@ class Footholds:
     @property
     def next(self) -> FloatArray:
         """d^{i+1} (m), shape (3,)."""
+    @property
+    def yaw(self) -> FloatArray:
+        """Headings of previous, current and next (rad), shape (3,)."""
     @property
     def support(self) -> Side: ...
     @property
