@@ -84,7 +84,7 @@ fn print_series(b: &ReplanBench) {
 pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let robot = Robot::walker2();
     let demos = safegait::demos::default_walker2_set()?;
-    // The bar counts in replans (4 series of them); learning, the straightforward
+    // The bar counts in replans (5 series of them); learning, the straightforward
     // comparison and the scaling study count as the replans their usual time would buy
     // (measured: a learn ~60 replans, a straightforward request ~240, the scaling study
     // ~15 learns and 60 replans per point).
@@ -95,7 +95,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     } else {
         9 * (15 * 60 + 60 * (args.replans / 5).max(20) / 20)
     };
-    let total = learn_w + 4 * args.replans + sf_w + scale_w;
+    let total = learn_w + 5 * args.replans + sf_w + scale_w;
     let bar = crate::progress::Bar::new("bench: learning", total);
     let (learn, skill) = bench::bench_learn(&robot, &demos, &LearnConfig::default(), args.learns)?;
     let skill = std::sync::Arc::new(skill);
@@ -119,6 +119,21 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             ));
             done += requests.len();
         }
+    }
+    // Turning plans beside Task 2 (issue 16): warm, the same number of replans.
+    {
+        bar.label("bench: task2 turning warm");
+        let requests = bench::turning_requests(&robot, &skill, args.replans, 1);
+        let mut b = bench::bench_replans_with_progress(
+            &skill,
+            Task::Task2,
+            &requests,
+            true,
+            &mut |k, _| bar.set(done + k, total),
+        );
+        b.task = bench::TURNING_SERIES.into();
+        series.push(b);
+        done += requests.len();
     }
     bar.label("bench: control loop");
     bar.set(done, total);
@@ -160,10 +175,23 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
         "learn_vs_demonstrations": exp(&demo, |p| p.demonstrations as f64, |p| p.learn_ms.median),
     });
     let task2_warm = series.iter().find(|b| b.task == "task2" && b.warm).cloned();
+    let turning = series
+        .iter()
+        .find(|b| b.task == bench::TURNING_SERIES)
+        .cloned();
+    // Warm median of the turning plans over that of Task 2, same run (issue 16: <= 1.2).
+    let turning_ratio = match (&turning, &task2_warm) {
+        (Some(t), Some(w)) if w.replan_ms.median > 0.0 => {
+            Some(t.replan_ms.median / w.replan_ms.median)
+        }
+        _ => None,
+    };
     if args.json {
         let v = json!({
             "machine": machine(),
             "replan_ms": task2_warm.as_ref().map(|b| b.replan_ms),
+            "turning_replan_ms": turning.as_ref().map(|b| b.replan_ms),
+            "turning_over_task2_warm_median": turning_ratio,
             "control_loop": control_loop,
             "allocations_per_replan": control_loop.allocations_per_replan,
             "learn_ms": learn.whole,
@@ -197,6 +225,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     );
     for b in &series {
         print_series(b);
+    }
+    if let Some(r) = turning_ratio {
+        outln!("turning plans, warm median over Task 2 warm median: {r:.2}x");
     }
     let l = &control_loop;
     outln!(

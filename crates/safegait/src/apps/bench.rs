@@ -139,8 +139,47 @@ pub fn replan_requests(
     count: usize,
     seed: u64,
 ) -> Vec<PlanRequest> {
+    requests_around(skill, task.footholds(robot), count, seed)
+}
+
+/// Name of the turning series of [`turning_requests`].
+pub const TURNING_SERIES: &str = "task2-turning";
+
+/// The requests of [`replan_requests`] around a turning Task 2 (issue 16): the next foot
+/// turned by 10 degrees to the left (a step of the inner foot), and each whole request
+/// (footholds and state) turned by 0.6 rad about the vertical axis, so that the support
+/// foot has a heading too.
+pub fn turning_requests(robot: &Robot, skill: &Skill, count: usize, seed: u64) -> Vec<PlanRequest> {
+    let mut f = Task::Task2.footholds(robot);
+    f.yaw[2] = 10f64.to_radians();
+    // Perturbed in the task's own frame (so every step stays within reach), then turned.
+    let angle: f64 = 0.6;
+    let (s, c) = angle.sin_cos();
+    let turn = |x: f64, y: f64| (c * x - s * y, s * x + c * y);
+    requests_around(skill, f, count, seed)
+        .into_iter()
+        .map(|r| PlanRequest {
+            footholds: r.footholds.rotated(angle, Vector3::zeros()),
+            initial_state: r.initial_state.map(|mut e| {
+                for k in [0, 3, 6] {
+                    (e[k], e[k + 1]) = turn(e[k], e[k + 1]);
+                }
+                e
+            }),
+            com_heights_m: r.com_heights_m,
+        })
+        .collect()
+}
+
+/// The request sequence of [`replan_requests`] around `base`: `current` and `next` moved in
+/// the world's x and y.
+fn requests_around(
+    skill: &Skill,
+    base: crate::model::Footholds,
+    count: usize,
+    seed: u64,
+) -> Vec<PlanRequest> {
     let mut rng = Rng::new(seed);
-    let base = task.footholds(robot);
     (0..count)
         .map(|_| {
             let mut f = base;
