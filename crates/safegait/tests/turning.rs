@@ -359,3 +359,103 @@ fn turning_requests(n: usize, seed: u64) {
     assert_eq!(worst_dense, 0.0);
     assert_eq!(worst_cop, 0.0);
 }
+
+/// Convex hull (counter-clockwise, Andrew's monotone chain).
+fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut h: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 0.0 {
+                h.pop();
+            }
+            h.push(p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// How far `p` lies outside the convex polygon `poly` (counter-clockwise; 0 inside).
+fn outside(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let mut d = 0.0f64;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ex * ex + ey * ey).sqrt();
+        // Outward normal of a counter-clockwise edge: (ey, -ex).
+        d = d.max(((p[0] - a[0]) * ey - (p[1] - a[1]) * ex) / len);
+    }
+    d
+}
+
+/// The shipped turning scenarios walk in closed loop with no fall, stop, have zero
+/// violations on the 1 ms grid, and the applied CoP stays inside the rotated soles in
+/// contact (their hull in double support), soles and hulls computed here from the
+/// footholds' positions and headings.
+#[test]
+fn turning_scenarios_walk_stop_and_keep_the_cop_on_the_rotated_soles() {
+    use safegait::walk::{Mode, Overrides, Scenario, walk};
+    for (name, turned) in [("turn", 90.0f64), ("coman-turn", -90.0), ("circle", 360.0)] {
+        let sc = Scenario::resolve(name, &Overrides::default()).expect("built in");
+        let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+        let s = &r.summary;
+        assert!(!s.fell, "{name}: {:?}", s.fall_reason);
+        assert!(s.stopped && s.final_speed_mps < 1e-3, "{name}");
+        assert_eq!(s.violation_max_dense, 0.0, "{name}");
+        assert_eq!(s.violation_max_grid, 0.0, "{name}");
+        // The heading turned as asked, from the footholds' own positions: the last two
+        // feet side by side across the final heading.
+        let f = &sc.footholds;
+        let (a, b) = (&f[f.len() - 2], &f[f.len() - 1]);
+        assert!(
+            (b.yaw - turned.to_radians()).abs() < 1e-9,
+            "{name}: {}",
+            b.yaw
+        );
+        let across = [b.position[0] - a.position[0], b.position[1] - a.position[1]];
+        let fwd = [b.yaw.cos(), b.yaw.sin()];
+        assert!(
+            (across[0] * fwd[0] + across[1] * fwd[1]).abs() < 1e-9,
+            "{name}"
+        );
+        if name != "circle" {
+            let turning = f.iter().filter(|x| x.origin.segment == Some(1)).count();
+            assert!(turning <= 6, "{name}: {turning} turning steps");
+        }
+        let robot = &sc.robot;
+        let yaw_at = |p: [f64; 3]| {
+            f.iter()
+                .find(|x| (0..3).all(|k| (x.position[k] - p[k]).abs() < 1e-12))
+                .map(|x| (x.side, x.yaw))
+        };
+        let mut worst = 0.0f64;
+        for x in &r.samples {
+            let mut corners = Vec::new();
+            for foot in &x.feet {
+                if foot[3] == 0.0 {
+                    continue;
+                }
+                let (side, yaw) = yaw_at([foot[0], foot[1], foot[2]]).expect("a foothold");
+                corners.extend(sole(robot, side, [foot[0], foot[1]], yaw));
+            }
+            assert!(
+                corners.len() >= 4,
+                "{name}: no foot in contact at t = {}",
+                x.t
+            );
+            worst = worst.max(outside(&hull(corners), x.cop));
+        }
+        eprintln!("{name}: applied CoP at most {worst:e} m outside the rotated support");
+        assert!(worst <= 1e-9, "{name}: CoP {worst} m outside");
+    }
+}
