@@ -394,6 +394,18 @@ fn cases() -> Vec<Case> {
     ));
     c.push(input_case(
         f,
+        "five numbers instead of [x, y, z] or [x, y, z, yaw]",
+        ff,
+        None,
+        true,
+        footholds(&edit(
+            FOOTHOLDS,
+            "[0.25, -0.1, 0.07]",
+            "[0.25, -0.1, 0.07, 0.3, 1.0]",
+        )),
+    ));
+    c.push(input_case(
+        f,
         "a coordinate that is not a number",
         ff,
         None,
