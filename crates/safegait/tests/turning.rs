@@ -459,3 +459,71 @@ fn turning_scenarios_walk_stop_and_keep_the_cop_on_the_rotated_soles() {
         assert!(worst <= 1e-9, "{name}: CoP {worst} m outside");
     }
 }
+
+/// The `turn` scenario walked whole (closed loop) from a start turned by `a` about the
+/// origin and moved to `p`: every foothold and the simulated CoM of every 1 ms tick are the
+/// original ones turned and moved (the transformation is the test's own).
+#[test]
+fn a_turn_walked_whole_from_a_turned_start_is_the_turned_walk() {
+    use safegait::walk::{Mode, Overrides, Scenario, builtin_text, walk};
+    let text = builtin_text("turn").expect("built in");
+    let load = |t: &str| {
+        Scenario::from_toml_str(
+            t,
+            std::path::Path::new("turn.toml"),
+            None,
+            &Overrides::default(),
+        )
+        .expect("scenario")
+    };
+    let base = load(text);
+    let a0 = walk(&base, Mode::ClosedLoop, true).expect("walk");
+    let mut worst = (0.0f64, 0.0f64);
+    for (angle, p) in [
+        (0.7f64, [1.5, -0.4]),
+        (-2.4, [-3.0, 2.0]),
+        (3.1, [0.2, 0.3]),
+    ] {
+        let turned = text.replace(
+            "[start]\n",
+            &format!(
+                "[start]\nposition_m = [{:?}, {:?}, 0.0]\nyaw = {angle:?}\n",
+                p[0], p[1]
+            ),
+        );
+        let sc = load(&turned);
+        let map = |v: [f64; 3]| {
+            let q = rot(angle, [v[0], v[1]]);
+            [q[0] + p[0], q[1] + p[1], v[2]]
+        };
+        assert_eq!(sc.footholds.len(), base.footholds.len());
+        for (f, g) in base.footholds.iter().zip(&sc.footholds) {
+            let m = map(f.position);
+            for k in 0..3 {
+                worst.0 = worst.0.max((m[k] - g.position[k]).abs());
+            }
+            assert!((g.yaw - (f.yaw + angle)).abs() < 1e-12);
+        }
+        let b = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+        assert_eq!(a0.samples.len(), b.samples.len());
+        assert!(!b.summary.fell && b.summary.stopped);
+        let mut first = None;
+        for (x, y) in a0.samples.iter().zip(&b.samples) {
+            let m = map([x.eta[0], x.eta[1], x.eta[2]]);
+            for k in 0..3 {
+                let d = (m[k] - y.eta[k]).abs();
+                if d > 1e-9 && first.is_none() {
+                    first = Some((x.t, x.cycle, x.phase, d));
+                }
+                worst.1 = worst.1.max(d);
+            }
+        }
+        assert!(first.is_none(), "angle {angle}: first difference {first:?}");
+    }
+    eprintln!(
+        "turned walk: footholds within {:e} m, simulated CoM within {:e} m",
+        worst.0, worst.1
+    );
+    assert!(worst.0 <= 1e-12, "{worst:?}");
+    assert!(worst.1 <= 1e-9, "{worst:?}");
+}

@@ -135,9 +135,14 @@ impl Polygon {
     /// no allocation once they hold as many vertices (the planner rebuilds the support
     /// polygons of every plan in place).
     pub fn set_hull(&mut self, pts: &mut [Vector2<f64>]) {
-        // Unstable sort: elements that compare equal are bit-for-bit equal, so the order is
-        // that of a stable sort, and the sort needs no buffer.
-        pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        // Sorted by x on a 1e-12 m grid, then y: corners of turned soles that lie on one
+        // vertical line up to rounding (e.g. two heels after a turn and back) sort as the
+        // exactly equal x of unturned soles do, which the chain below relies on (a
+        // leftmost point in the middle of a vertical edge would drop a real corner). For
+        // soles of heading 0 the order is that of x itself. Unstable sort: elements that
+        // compare equal are bit-for-bit equal in practice, and the sort needs no buffer.
+        let key = |v: &Vector2<f64>| (v.x * 1e12).round();
+        pts.sort_unstable_by(|a, b| key(a).total_cmp(&key(b)).then(a.y.total_cmp(&b.y)));
         // Drop points within 1e-12 of the last one kept (`Vec::dedup_by`).
         let mut m = 0;
         for i in 0..pts.len() {

@@ -228,13 +228,14 @@ impl Foothold {
 }
 
 /// Generate the footholds: the two initial feet at `start` (the midpoint between them),
-/// `width` apart, `support` being foothold 1, both with heading 0, then every segment in
-/// order. `timing[s]` is
+/// `width` apart across the heading `yaw`, `support` being foothold 1, both with heading
+/// `yaw`, then every segment in order. `timing[s]` is
 /// the timing of segment `s`; `default` that of the initial feet. Heights are filled with
 /// `com_height` (crouch/stretch are applied afterwards).
 pub fn generate(
     start: Vector3<f64>,
     width: f64,
+    yaw: f64,
     support: Side,
     segments: &[Segment],
     timing: &[StepTiming],
@@ -260,18 +261,20 @@ pub fn generate(
         segment: None,
         ordinal: 0,
     };
+    let side = rotate(yaw, [0.0, half]);
+    let side = Vector3::new(side[0], side[1], 0.0);
     push(
         &mut out,
-        start + Vector3::new(0.0, half, 0.0),
-        0.0,
+        start + side,
+        yaw,
         support.other(),
         default,
         initial,
     );
     push(
         &mut out,
-        start - Vector3::new(0.0, half, 0.0),
-        0.0,
+        start - side,
+        yaw,
         support,
         default,
         Origin {

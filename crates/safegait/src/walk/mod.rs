@@ -32,4 +32,4 @@ pub use horizon::CyclePlan;
 pub use runner::{
     Mode, ReplanEvent, Sample, WalkError, WalkResult, WalkSummary, Walker, walk, walk_with,
 };
-pub use scenario::{BUILTIN, Overrides, Scenario, SimSettings, StartState};
+pub use scenario::{BUILTIN, Overrides, Scenario, SimSettings, StartState, builtin_text};

@@ -47,6 +47,7 @@ pub(super) struct StartTable {
     pub(super) support: Option<Side>,
     pub(super) position_m: Option<[f64; 3]>,
     pub(super) width_m: Option<f64>,
+    pub(super) yaw: Option<f64>,
     pub(super) state: Option<String>,
     pub(super) weight_shift_m: Option<f64>,
 }

@@ -59,6 +59,8 @@ pub(super) struct Start {
     pub(super) support: Side,
     pub(super) position: Vector3<f64>,
     pub(super) width: f64,
+    /// Heading of both initial feet (rad).
+    pub(super) yaw: f64,
     pub(super) state: StartState,
 }
 
@@ -111,10 +113,15 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
         }
     };
 
+    let yaw = match st.yaw {
+        Some(v) => finite(loc, "start", None, "yaw", v)?,
+        None => 0.0,
+    };
     Ok(Start {
         support,
         position: start_pos,
         width: start_width,
+        yaw,
         state: start,
     })
 }
@@ -148,6 +155,7 @@ pub(super) fn footholds(
     let mut footholds = generate(
         start_pos,
         start_width,
+        start.yaw,
         support,
         &segments,
         &timings,
