@@ -227,15 +227,14 @@ impl Foothold {
     }
 }
 
-/// Generate the footholds: the two initial feet at `start` (the midpoint between them),
-/// `width` apart across the heading `yaw`, `support` being foothold 1, both with heading
-/// `yaw`, then every segment in order. `timing[s]` is
+/// Generate the footholds: the two initial feet at `start = (midpoint, yaw)`, `width` apart
+/// across the heading `yaw`, `support` being foothold 1, both with heading `yaw`, then every
+/// segment in order. `timing[s]` is
 /// the timing of segment `s`; `default` that of the initial feet. Heights are filled with
 /// `com_height` (crouch/stretch are applied afterwards).
 pub fn generate(
-    start: Vector3<f64>,
+    (start, yaw): (Vector3<f64>, f64),
     width: f64,
-    yaw: f64,
     support: Side,
     segments: &[Segment],
     timing: &[StepTiming],

@@ -153,9 +153,8 @@ pub(super) fn footholds(
         timings.push(timing);
     }
     let mut footholds = generate(
-        start_pos,
+        (start_pos, start.yaw),
         start_width,
-        start.yaw,
         support,
         &segments,
         &timings,
