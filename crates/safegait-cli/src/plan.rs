@@ -19,7 +19,7 @@ pub struct PlanArgs {
     /// +0.07 / -0.07 m heights). Default: task2.
     #[arg(long, value_name = "task1|task2", conflicts_with = "footholds")]
     pub task: Option<String>,
-    /// Footholds TOML: previous, current, next = [x, y, z] (m) and support = "right"|"left".
+    /// Footholds TOML: previous, current, next = [x, y, z] (m) or [x, y, z, yaw] (yaw in rad) and support = "right"|"left".
     #[arg(long, value_name = "FILE")]
     pub footholds: Option<PathBuf>,
     #[command(flatten)]
