@@ -394,6 +394,18 @@ fn cases() -> Vec<Case> {
     ));
     c.push(input_case(
         f,
+        "five numbers instead of [x, y, z] or [x, y, z, yaw]",
+        ff,
+        None,
+        true,
+        footholds(&edit(
+            FOOTHOLDS,
+            "[0.25, -0.1, 0.07]",
+            "[0.25, -0.1, 0.07, 0.3, 1.0]",
+        )),
+    ));
+    c.push(input_case(
+        f,
         "a coordinate that is not a number",
         ff,
         None,
@@ -1088,6 +1100,7 @@ fn random_footholds(rng: &mut Rng, r: &Robot, inset: f64) -> Footholds {
         current: Vector3::new(ox + l1, oy, z0 + h1),
         next: Vector3::new(ox + l1 + l2, oy + w2, z0 + h1 + h2),
         support: Side::Right,
+        yaw: [0.0; 3],
     };
     if rng.uniform() < 0.5 { f.mirrored() } else { f }
 }

@@ -122,8 +122,16 @@ mod step_adjust {
             };
             let sign = if side == Side::Right { 1.0 } else { -1.0 };
             let cur = Vector3::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-0.5, 0.5), 0.0);
-            let prev = cur + Vector3::new(-0.1, sign * 0.2, 0.0);
-            let nom = cur + Vector3::new(0.1, sign * 0.2, 0.0);
+            // Every other case turns the feet (support and nominal foot alike).
+            let yaw = if case % 2 == 0 {
+                0.0
+            } else {
+                rng.uniform_in(-0.5, 0.5)
+            };
+            let (sy, cy) = yaw.sin_cos();
+            let turn = |x: f64, y: f64| Vector3::new(cy * x - sy * y, sy * x + cy * y, 0.0);
+            let prev = cur + turn(-0.1, sign * 0.2);
+            let nom = cur + turn(0.1, sign * 0.2);
             let mut regions = vec![SteppingRegion {
                 x_m: safegait::model::robot::Interval::new(nom.x - 0.2, nom.x + 0.3),
                 y_m: safegait::model::robot::Interval::new(nom.y - 0.12, nom.y + 0.12),
@@ -144,6 +152,7 @@ mod step_adjust {
             let fh = |i: usize, p: Vector3<f64>, side: Side| Foothold {
                 index: i,
                 position: [p.x, p.y, p.z],
+                yaw,
                 side,
                 timing: sc.footholds[2].timing,
                 com_height_m: robot.nominal_com_height_m,
@@ -168,19 +177,25 @@ mod step_adjust {
                 last = d;
                 // The whole sole inside one region, standing at its height.
                 let sole_y = robot.foot_y(side.other());
+                let corner = |a: f64, b: f64| {
+                    let d = turn(a, b);
+                    Vector2::new(c.x + d.x, c.y + d.y)
+                };
                 let corners = [
-                    Vector2::new(c.x + robot.foot_x_m.min, c.y + sole_y.min),
-                    Vector2::new(c.x + robot.foot_x_m.max, c.y + sole_y.min),
-                    Vector2::new(c.x + robot.foot_x_m.max, c.y + sole_y.max),
-                    Vector2::new(c.x + robot.foot_x_m.min, c.y + sole_y.max),
+                    corner(robot.foot_x_m.min, sole_y.min),
+                    corner(robot.foot_x_m.max, sole_y.min),
+                    corner(robot.foot_x_m.max, sole_y.max),
+                    corner(robot.foot_x_m.min, sole_y.max),
                 ];
                 assert!(
                     regions.iter().any(|r| (r.z_m - c.z).abs() < 1e-12
                         && corners.iter().all(|p| inside_ccw(&rect(r), *p))),
                     "case {case}: candidate {c:?} is not on a region"
                 );
-                // Within reach of the support foot (support frame: y mirrored for left).
-                let l = c - cur;
+                // Within reach of the support foot (support frame: turned back by its
+                // heading, y mirrored for left).
+                let w = c - cur;
+                let l = Vector3::new(cy * w.x + sy * w.y, -sy * w.x + cy * w.y, w.z);
                 assert!(l.x >= robot.step_length_m.min - 1e-9);
                 assert!(l.x <= robot.step_length_m.max + 1e-9);
                 let ly = sign * l.y;

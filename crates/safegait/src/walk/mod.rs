@@ -34,5 +34,5 @@ pub use horizon::CyclePlan;
 pub use runner::{
     Mode, ReplanEvent, Sample, WalkError, WalkResult, WalkSummary, Walker, walk, walk_with,
 };
-pub use scenario::{BUILTIN, Overrides, Scenario, SimSettings, StartState};
+pub use scenario::{BUILTIN, Overrides, Scenario, SimSettings, StartState, builtin_text};
 pub use step_adjust::{StepAdjustSettings, StepAdjustment, SteppingRegion};

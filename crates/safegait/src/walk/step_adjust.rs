@@ -36,6 +36,7 @@
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
+use crate::constraints::geometry::{Foot, axis_direction};
 use crate::model::robot::{Interval, Robot};
 use crate::model::{Eta, Footholds, reach::check_reach};
 use crate::plan::Outcome;
@@ -58,13 +59,16 @@ pub struct SteppingRegion {
 }
 
 impl SteppingRegion {
-    /// True when the sole `[sole_x, sole_y]` around `centre` lies inside the rectangle.
-    pub fn holds_sole(&self, centre: Vector2<f64>, sole_x: Interval, sole_y: Interval) -> bool {
+    /// True when the (possibly turned) sole of `foot` lies inside the rectangle: every
+    /// corner of the rotated rectangle is (the region is convex).
+    pub fn holds_sole(&self, foot: &Foot) -> bool {
         const TOL: f64 = 1e-9;
-        centre.x + sole_x.min >= self.x_m.min - TOL
-            && centre.x + sole_x.max <= self.x_m.max + TOL
-            && centre.y + sole_y.min >= self.y_m.min - TOL
-            && centre.y + sole_y.max <= self.y_m.max + TOL
+        foot.corners().iter().all(|c| {
+            c.x >= self.x_m.min - TOL
+                && c.x <= self.x_m.max + TOL
+                && c.y >= self.y_m.min - TOL
+                && c.y <= self.y_m.max + TOL
+        })
     }
 }
 
@@ -204,7 +208,8 @@ const MIN_GAIN_M: f64 = 1e-3;
 /// The candidate footholds for `footholds[k + 2]` (the `next` of window `k`, made from
 /// the support `footholds[k + 1]`), nominal one excluded: a grid of spacing `grid_m` over
 /// the robot's step limits in the support foot's frame (eq. 6; lateral limits mirrored for
-/// a left support), at the height of the stepping region that holds the sole (the nominal
+/// a left support; turned with the support foot's heading), with the nominal heading, at
+/// the height of the stepping region that holds the sole (the nominal
 /// height without regions), kept when both steps of the window are within reach
 /// ([`check_reach`]); ordered by horizontal distance from the nominal foothold, then by x,
 /// then by y (a fixed order).
@@ -225,18 +230,24 @@ pub fn candidates(
         let count = ((iv.max - iv.min) / h + 1e-9).floor() as usize;
         (0..=count).map(|i| iv.min + i as f64 * h).collect()
     };
-    let (sole_x, sole_y) = (robot.foot_x_m, robot.foot_y(nom.side));
+    let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
     let mut out = Vec::new();
     for lx in grid(robot.step_length_m) {
         for ly in grid(robot.step_width(cur.side)) {
-            let xy = Vector2::new(c.x + lx, c.y + ly);
+            let xy = Vector2::new(c.x + lx * ax[0] + ly * ay[0], c.y + lx * ax[1] + ly * ay[1]);
+            let sole = |z: f64| Foot {
+                center: Vector3::new(xy.x, xy.y, z),
+                rect_x: robot.foot_x_m,
+                rect_y: robot.foot_y(nom.side),
+                yaw: nom.yaw,
+            };
             let z = if settings.regions.is_empty() {
                 Some(n.z)
             } else {
                 settings
                     .regions
                     .iter()
-                    .find(|r| r.holds_sole(xy, sole_x, sole_y))
+                    .find(|r| r.holds_sole(&sole(r.z_m)))
                     .map(|r| r.z_m)
             };
             let Some(z) = z else { continue };
@@ -246,6 +257,7 @@ pub fn candidates(
                 current: c,
                 next: p,
                 support: cur.side,
+                yaw: [prev.yaw, cur.yaw, nom.yaw],
             };
             if (p - n).norm() > 1e-12 && check_reach(robot, &window).is_ok() {
                 out.push(p);

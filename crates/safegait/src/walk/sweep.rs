@@ -86,10 +86,10 @@ pub fn capture_ceilings(
     let tt = plan.step_time_s;
     let td = plan.constraints.phases.touchdown();
     let f = &plan.footholds;
-    let (center, side, left) = if tau < td {
-        (f.current, f.support, td - tau)
+    let (center, yaw, side, left) = if tau < td {
+        (f.current, f.yaw[1], f.support, td - tau)
     } else {
-        (f.next, f.support.other(), tt + td - tau)
+        (f.next, f.yaw[2], f.support.other(), tt + td - tau)
     };
     let w0 = scenario.robot.omega0();
     let mut robot = scenario.robot.clone();
@@ -98,6 +98,7 @@ pub fn capture_ceilings(
         center,
         rect_x: robot.foot_x_m,
         rect_y: robot.foot_y(side),
+        yaw,
     };
     let support = Polygon::of_foot(&foot);
     let info = StanceInfo {

@@ -66,6 +66,7 @@ pub(super) struct StartTable {
     pub(super) support: Option<Side>,
     pub(super) position_m: Option<[f64; 3]>,
     pub(super) width_m: Option<f64>,
+    pub(super) yaw: Option<f64>,
     pub(super) state: Option<String>,
     pub(super) weight_shift_m: Option<f64>,
 }
@@ -91,6 +92,9 @@ pub(super) struct StepsTable {
     pub(super) y: Option<f64>,
     pub(super) z: Option<f64>,
     pub(super) side: Option<Side>,
+    pub(super) angle_deg: Option<f64>,
+    pub(super) radius_m: Option<f64>,
+    pub(super) yaw: Option<f64>,
     pub(super) step_time_s: Option<f64>,
     pub(super) double_support_ratio: Option<f64>,
 }

@@ -30,7 +30,7 @@ use super::step_adjust::StepAdjustSettings;
 use file::{Loc, ScenarioFile};
 
 /// Names of the built-in scenarios.
-pub const BUILTIN: [&str; 7] = [
+pub const BUILTIN: [&str; 10] = [
     "stone",
     "stairs",
     "stretch",
@@ -38,6 +38,9 @@ pub const BUILTIN: [&str; 7] = [
     "coman-stairs",
     "coman-brake",
     "coman-push",
+    "turn",
+    "circle",
+    "coman-turn",
 ];
 
 /// The text of a built-in scenario (`scenarios/<name>.toml`, embedded).
@@ -50,6 +53,9 @@ pub fn builtin_text(name: &str) -> Option<&'static str> {
         "coman-stairs" => include_str!("../../../scenarios/coman-stairs.toml"),
         "coman-brake" => include_str!("../../../scenarios/coman-brake.toml"),
         "coman-push" => include_str!("../../../scenarios/coman-push.toml"),
+        "turn" => include_str!("../../../scenarios/turn.toml"),
+        "circle" => include_str!("../../../scenarios/circle.toml"),
+        "coman-turn" => include_str!("../../../scenarios/coman-turn.toml"),
         _ => return None,
     })
 }

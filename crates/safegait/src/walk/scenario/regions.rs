@@ -1,6 +1,6 @@
 //! Push recovery settings: `[step_adjustment]` and `[[stepping_regions]]`.
 
-use nalgebra::Vector2;
+use crate::constraints::geometry::Foot;
 
 use crate::model::InputError;
 use crate::model::robot::{Interval, Robot};
@@ -51,8 +51,12 @@ pub(super) fn step_adjustment(
         for f in footholds.iter().skip(2) {
             let p = f.pos();
             let on = regions.iter().any(|r| {
-                r.holds_sole(Vector2::new(p.x, p.y), robot.foot_x_m, robot.foot_y(f.side))
-                    && (r.z_m - p.z).abs() <= ON_SURFACE_M
+                r.holds_sole(&Foot {
+                    center: p,
+                    rect_x: robot.foot_x_m,
+                    rect_y: robot.foot_y(f.side),
+                    yaw: f.yaw,
+                }) && (r.z_m - p.z).abs() <= ON_SURFACE_M
             });
             if !on {
                 return Err(loc.err(
