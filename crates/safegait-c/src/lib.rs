@@ -1052,6 +1052,7 @@ pub unsafe extern "C" fn sg_plan(
             footholds,
             initial_state,
             com_heights_m: None,
+            next_step: None,
         };
         let result = match slot {
             Some(p) => planner.plan_into(&request, p),

@@ -89,6 +89,12 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         if let Some(PlanError::Unsafe { .. }) = cause.downcast_ref::<PlanError>() {
             return EXIT_UNSAFE;
         }
+        if cause
+            .downcast_ref::<safegait::walk::WalkError>()
+            .is_some_and(|w| w.is_unsafe_plan())
+        {
+            return EXIT_UNSAFE;
+        }
     }
     EXIT_INPUT
 }

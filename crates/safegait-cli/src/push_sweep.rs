@@ -4,7 +4,6 @@
 
 use std::io::{IsTerminal, Write};
 
-use anyhow::Context;
 use clap::Args;
 use safegait::sim::push::PushDirection;
 use safegait::walk::sweep::{DirectionSweep, SweepSettings, default_push_time, sweep_direction};
@@ -136,7 +135,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         max_ns: args.max_impulse,
         tolerance_ns: args.tolerance,
     };
-    let bank = GeneratorSet::lc_kmp(&scenario).context("learning the skill")?;
+    // The walk's error already says that it was learning the skill.
+    let bank = GeneratorSet::lc_kmp(&scenario)?;
     let modes = [Mode::ClosedLoop, Mode::OpenLoop];
     // Rough total for the bar: zero, ~6 doublings and ~7 halvings per sweep.
     let mut progress = Progress {

@@ -11,17 +11,25 @@ pub use crate::model::InputError;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A malformed, inconsistent or physically impossible input.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// Learning a skill from demonstrations failed (too few, degenerate, NaN, ...).
     #[error("learning: {0}")]
     Learn(LearnError),
     /// The QP solver failed or the problem is infeasible.
     #[error("QP: {0}")]
-    Qp(#[from] crate::qp::QpError),
+    Qp(crate::qp::QpError),
     /// The planner could not produce a plan that satisfies every safety constraint.
-    #[error("{0}")]
+    #[error(transparent)]
     Plan(#[from] crate::plan::PlanError),
+}
+
+// A variant whose message holds its cause's message has no `source`, so that a report of the
+// whole chain (`anyhow`'s `{:#}`) says it once.
+impl From<crate::qp::QpError> for Error {
+    fn from(e: crate::qp::QpError) -> Self {
+        Error::Qp(e)
+    }
 }
 
 /// Convenience alias used throughout the crate.

@@ -162,6 +162,7 @@ pub fn replan_requests(
                 footholds: f,
                 initial_state,
                 com_heights_m: None,
+                next_step: None,
             }
         })
         .collect()

@@ -37,17 +37,25 @@ pub const WALK_SCENARIOS: [&str; 2] = ["coman-brake", "coman-push"];
 #[derive(Debug, thiserror::Error)]
 pub enum WalkCompareError {
     /// A scenario name or file is invalid.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// Learning LC-KMP's skills failed.
     #[error("learning the skill: {0}")]
-    Learn(#[from] LearnError),
+    Learn(LearnError),
     /// Building a baseline failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Baseline(#[from] BaselineError),
     /// The walk could not run.
-    #[error("{0}")]
+    #[error(transparent)]
     Walk(#[from] WalkError),
+}
+
+// The message holds its cause's: no `source`, so that a report of the whole chain says it
+// once.
+impl From<LearnError> for WalkCompareError {
+    fn from(e: LearnError) -> Self {
+        WalkCompareError::Learn(e)
+    }
 }
 
 /// The generators of `method` for `scenario`: LC-KMP's skills (learned here) or one

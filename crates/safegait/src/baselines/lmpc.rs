@@ -147,7 +147,7 @@ impl Lmpc {
         config.weights.check()?;
         let pred = Prediction::new(horizon);
         let cost = TrackingCost::new(&pred, zeta_bounds(robot), config.weights)
-            .map_err(|source| BaselineError::Qp { method, source })?;
+            .map_err(|error| BaselineError::Qp { method, error })?;
         Ok(Lmpc {
             robot: robot.clone(),
             config,
@@ -266,7 +266,7 @@ impl Lmpc {
         }
         let lin = self.cost.linear_term(pred, &phases, &task);
         let qp = solve_qp(self.cost.qp(), &lin, &rows, &eq, &[], &self.config.qp)
-            .map_err(|source| BaselineError::Qp { method, source })?;
+            .map_err(|error| BaselineError::Qp { method, error })?;
         let trajectory = PiecewiseJerk::new(s0, h.dt, pred.jerks(&qp.u));
         Ok(LmpcSolution {
             trajectory,

@@ -124,16 +124,16 @@ impl fmt::Display for Method {
 #[derive(Debug, thiserror::Error)]
 pub enum BaselineError {
     /// The request is invalid (unreachable footholds, non-finite state, bad heights).
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// A QP of the method failed (infeasible constraints, iteration limit).
-    #[error("{method}: QP failed: {source}")]
+    #[error("{method}: QP failed: {error}")]
     Qp {
         /// Which method.
         method: Method,
-        /// The solver's error.
-        #[source]
-        source: QpError,
+        /// The solver's error (in the message; not a `source`, so that a report of the
+        /// whole chain says it once).
+        error: QpError,
     },
     /// The SQP did not converge within its iteration limit.
     #[error(
@@ -159,16 +159,30 @@ pub enum BaselineError {
     },
     /// The LC-KMP planner failed.
     #[error("lc_kmp: {0}")]
-    Plan(#[from] PlanError),
+    Plan(PlanError),
     /// A generator failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Generator(#[from] GeneratorError),
     /// Drawing a figure failed.
     #[error("plot: {0}")]
     Plot(String),
     /// Learning the LC-KMP skill failed.
     #[error("lc_kmp: {0}")]
-    Learn(#[from] crate::learn::LearnError),
+    Learn(crate::learn::LearnError),
+}
+
+// The prefixed variants' messages hold their causes': no `source`, so that a report of the
+// whole chain (`anyhow`'s `{:#}`) says each once.
+impl From<PlanError> for BaselineError {
+    fn from(e: PlanError) -> Self {
+        BaselineError::Plan(e)
+    }
+}
+
+impl From<crate::learn::LearnError> for BaselineError {
+    fn from(e: crate::learn::LearnError) -> Self {
+        BaselineError::Learn(e)
+    }
 }
 
 impl BaselineError {

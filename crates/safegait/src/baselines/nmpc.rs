@@ -148,9 +148,9 @@ impl Nmpc {
         config.weights.check()?;
         let pred = Prediction::new(horizon);
         let cost = TrackingCost::new(&pred, super::lmpc::zeta_bounds(robot), config.weights)
-            .map_err(|source| BaselineError::Qp {
+            .map_err(|error| BaselineError::Qp {
                 method: Method::NmpcSqp,
-                source,
+                error,
             })?;
         Ok(Nmpc {
             robot: robot.clone(),
@@ -330,7 +330,7 @@ impl Nmpc {
             let states = pred.states(&s0, &u);
             let (rows, n_nl) = self.rows(&cons, &lin_cons, &s0, &states);
             let sol = solve_qp(self.cost.qp(), &lin, &rows, &eq, &warm, &self.config.qp)
-                .map_err(|source| BaselineError::Qp { method, source })?;
+                .map_err(|error| BaselineError::Qp { method, error })?;
             qp_iterations += sol.iterations;
             let d: Vec<f64> = sol.u.iter().zip(&u).map(|(a, b)| a - b).collect();
             // Backtracking on the l1 merit function.

@@ -225,13 +225,8 @@ impl<'c> CompiledRows<'c> {
                     (Family::Dcm, super::Axis::Y, Bound::Upper) => Rhs::DcmUpper(1),
                     _ => Rhs::Const,
                 };
-                let family = match row.label.family {
-                    Family::Dcm => 0,
-                    Family::Cop => 1,
-                    Family::Vertical => 2,
-                    Family::Omega => 3,
-                    Family::Friction => 4,
-                };
+                // `rows_at` gives rows of the five families of Section IV only.
+                let family = row.label.family.index().min(4);
                 Template {
                     row,
                     idx,

@@ -39,6 +39,37 @@ pub fn second_ds_offsets(c: &Constraints) -> [Interval; 2] {
     ]
 }
 
+/// The DCM region (x, y) of the next plan at its `t = 0`, for a plan that a plan with timing
+/// `next` continues at `T`: eq. (19) of the plan on `current`, `next` and the foothold after,
+/// i.e. the zero-step region of `current` joined with the one-step region of `next`, with the
+/// step limits of `next`'s side (the support side changes) and the offsets of the next
+/// step's timing (`tau = T' - T_d'/2` with lever L1, `T'` as written; the same `N`). It
+/// depends on `current`, `next` and that timing only, so the plan can keep it at `T`.
+pub fn next_start_region(c: &Constraints, next: &crate::model::StepTiming) -> [Interval; 2] {
+    let tt = next.step_time_s;
+    let td = next.double_support_ratio * tt;
+    let tau = match c.spec.one_step_timing {
+        OneStepTiming::StepDuration => tt,
+        OneStepTiming::TimeToTouchdown => (tt - td / 2.0).max(0.0),
+    };
+    let n = c.spec.capture_steps;
+    let s = [
+        step_offsets(c.step_x, c.omega, n, tau, tt),
+        step_offsets(c.step_y.mirrored(), c.omega, n, tau, tt),
+    ];
+    let ranges = [
+        (c.current.x_range(), c.next.x_range()),
+        (c.current.y_range(), c.next.y_range()),
+    ];
+    std::array::from_fn(|a| {
+        let (zero, next) = ranges[a];
+        Interval::new(
+            zero.min.min(next.min + s[a].min),
+            zero.max.max(next.max + s[a].max),
+        )
+    })
+}
+
 /// The capture region of the DCM along `axis` (0 = x, 1 = y) at time t in `phase`:
 /// eqs. (19) 1st DS, (20) 1st SS, (21) 2nd DS, (22) 2nd SS.
 pub fn region(c: &Constraints, t: f64, phase: Phase, axis: usize) -> Interval {

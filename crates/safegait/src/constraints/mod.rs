@@ -43,10 +43,15 @@ pub enum Family {
     Omega,
     /// friction, eq. (25).
     Friction,
+    /// The plan starts at the requested state: equalities on the position and velocity at
+    /// `t = 0` (not one of the rows of Section IV: the planner's exact start,
+    /// docs/method.md section 13). Not in [`Family::ALL`] and never a violation.
+    Start,
 }
 
 impl Family {
-    /// Every family, in the order of [`Family::index`].
+    /// Every family of constraint rows, in the order of [`Family::index`] ([`Family::Start`]
+    /// is not one).
     pub const ALL: [Family; 5] = [
         Family::Dcm,
         Family::Cop,
@@ -55,7 +60,7 @@ impl Family {
         Family::Friction,
     ];
 
-    /// Index 0..5 in [`Family::ALL`] (per-family tables).
+    /// Index 0..5 in [`Family::ALL`] (per-family tables); 5 for [`Family::Start`].
     pub fn index(self) -> usize {
         self as usize
     }
@@ -68,13 +73,14 @@ impl Family {
             Family::Vertical => "vertical",
             Family::Omega => "omega",
             Family::Friction => "friction",
+            Family::Start => "start",
         }
     }
 
     /// Unit of the row values of this family.
     pub fn unit(self) -> &'static str {
         match self {
-            Family::Dcm | Family::Cop | Family::Vertical => "m",
+            Family::Dcm | Family::Cop | Family::Vertical | Family::Start => "m",
             Family::Omega | Family::Friction => "m/s^2",
         }
     }
@@ -164,6 +170,15 @@ pub enum Variant {
     Foot(FootId),
     /// Nothing further.
     Single,
+    /// A DCM row of the next plan's start, imposed at this plan's `T`, with `omega_lo`
+    /// ([`Constraints::next_start`]).
+    NextStartLo,
+    /// The same with `omega_hi`.
+    NextStartHi,
+    /// A start row ([`Family::Start`]) on the position.
+    Position,
+    /// A start row on the velocity.
+    Velocity,
 }
 
 /// Where in the state a row acts.
@@ -226,6 +241,14 @@ impl fmt::Display for Label {
     /// `family/phase/axis/bound (variant) at t=0.123 s`, without temporary strings (the
     /// planner names every active row of every plan).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.family == Family::Start {
+            // `start/x/position at t=0.000 s`: an equality has no lower or upper side.
+            let what = match self.variant {
+                Variant::Velocity => "velocity",
+                _ => "position",
+            };
+            return write!(f, "start/{}/{what} at t={:.3} s", self.axis, self.t);
+        }
         let bound = match self.bound {
             Bound::Lower => "lower",
             Bound::Upper => "upper",
@@ -241,7 +264,9 @@ impl fmt::Display for Label {
             Variant::OmegaLo => f.write_str(" (omega_lo)")?,
             Variant::OmegaHi => f.write_str(" (omega_hi)")?,
             Variant::Foot(foot) => write!(f, " ({} foot)", foot.name())?,
-            Variant::Single => {}
+            Variant::Single | Variant::Position | Variant::Velocity => {}
+            Variant::NextStartLo => f.write_str(" (next plan's start, omega_lo)")?,
+            Variant::NextStartHi => f.write_str(" (next plan's start, omega_hi)")?,
         }
         write!(f, " at t={:.3} s", self.t)
     }
@@ -333,6 +358,13 @@ impl ConstraintSpec {
         }
     }
 }
+
+/// Key of the first of the next plan's start rows ([`Constraints::for_each_next_start_row`]);
+/// the rows of a phase have keys below `4 << 10`.
+pub const NEXT_START_KEY: u16 = 0xF000;
+
+/// Key of the first of the planner's start rows ([`Family::Start`]).
+pub const START_KEY: u16 = 0xF100;
 
 /// The times of the four desired points of Section VI, `{0, T/2, T, 2T}`.
 pub fn desired_times(step_time: f64) -> [f64; 4] {
@@ -451,6 +483,11 @@ pub struct Constraints {
     pub polygons: [Polygon; 4],
     /// One-step offsets of the 2nd DS, eq. (21) (constant: see [`dcm::second_ds_offsets`]).
     pub ds2_offsets: [Interval; 2],
+    /// The DCM region (x, y) of the next plan at its `t = 0`, for a plan that another one
+    /// continues at `T` ([`Constraints::set_next_step`], [`dcm::next_start_region`]); its
+    /// rows are imposed at `t = T` ([`Constraints::for_each_next_start_row`]). `None`: the
+    /// plan is executed to `2T`.
+    pub next_start: Option<[Interval; 2]>,
 }
 
 impl Constraints {
@@ -471,9 +508,49 @@ impl Constraints {
             friction: robot.friction_coefficient,
             polygons: Default::default(),
             ds2_offsets: [Interval::new(0.0, 0.0); 2],
+            next_start: None,
         };
         c.place(robot, footholds);
         c
+    }
+
+    /// Make the rows those of a plan that a plan with timing `next` continues at `T` (on
+    /// `current`, `next` and the foothold after): [`Constraints::next_start`] is its DCM
+    /// region at `t = 0`. `None`: a plan executed to `2T`.
+    pub fn set_next_step(&mut self, next: Option<&crate::model::StepTiming>) {
+        self.next_start = next.map(|n| dcm::next_start_region(self, n));
+    }
+
+    /// The DCM rows of the next plan's start ([`Constraints::next_start`]), imposed at
+    /// `t = T`: for x and y, both omega extremes (eq. 26) and both sides, 8 rows; none for a
+    /// plan without a next step. Their keys are `NEXT_START_KEY + i`.
+    pub fn for_each_next_start_row(&self, mut f: impl FnMut(Row)) {
+        let Some(region) = self.next_start else {
+            return;
+        };
+        let t = self.phases.step_time;
+        let phase = self.phases.phase_at(t);
+        let mut key = NEXT_START_KEY;
+        let mut push = |label: Label, g: [f64; 9], c: f64| {
+            f(Row { label, key, g, c });
+            key += 1;
+        };
+        for (axis_idx, axis) in [(0usize, Axis::X), (1, Axis::Y)] {
+            for (w, variant) in [
+                (self.omega.min, Variant::NextStartLo),
+                (self.omega.max, Variant::NextStartHi),
+            ] {
+                let mut g = [0.0; 9];
+                g[axis_idx] = 1.0;
+                g[3 + axis_idx] = 1.0 / w;
+                push_two_sided(
+                    &mut push,
+                    label(Family::Dcm, phase, axis, Bound::Lower, variant, t),
+                    g,
+                    region[axis_idx],
+                );
+            }
+        }
     }
 
     /// [`Constraints::new`] in place: the same rows, with the support polygons rebuilt in
@@ -481,6 +558,7 @@ impl Constraints {
     pub fn rebuild(&mut self, robot: &Robot, footholds: &Footholds, spec: &ConstraintSpec) {
         self.spec.clone_from(spec);
         self.place(robot, footholds);
+        self.next_start = None;
     }
 
     /// Everything but the options, for `robot` on `footholds`.

@@ -145,6 +145,56 @@ impl DemoSet {
         }
     }
 
+    /// The same demonstrations, slower or faster: a new set with step time `step_time_s`,
+    /// every time multiplied by `step_time_s / self.step_time_s` and every velocity and
+    /// acceleration divided by that factor and its square (positions unchanged; the end
+    /// points `0` and `2T` stay exact). It keeps the set's robot and support side, records
+    /// `time-scaled T -> T' s` among its transforms, and is checked against that timing
+    /// like any set: a skill learns from it only for a robot whose step time is
+    /// `step_time_s` (the walk's robot with the timing of its steps, docs/method.md
+    /// section 13).
+    pub fn time_scaled(&self, step_time_s: f64) -> DemoSet {
+        if step_time_s == self.step_time_s {
+            return self.clone();
+        }
+        let f = ScaleFactors {
+            x: 1.0,
+            y: 1.0,
+            z: 1.0,
+            t: step_time_s / self.step_time_s,
+        };
+        let end = 2.0 * self.step_time_s;
+        let new_end = 2.0 * step_time_s;
+        let demos = self
+            .demos
+            .iter()
+            .map(|d| {
+                let mut s = d.scaled(&f);
+                for (t, t0) in s.t.iter_mut().zip(&d.t) {
+                    if *t0 == end {
+                        *t = new_end;
+                    }
+                }
+                s
+            })
+            .collect();
+        let mut generator = self.generator.clone();
+        if let Some(g) = generator.as_mut() {
+            g.transforms.push(format!(
+                "time-scaled {} -> {} s",
+                crate::model::num(self.step_time_s),
+                crate::model::num(step_time_s)
+            ));
+        }
+        DemoSet {
+            source_robot: self.source_robot.clone(),
+            step_time_s,
+            support: self.support,
+            demos,
+            generator,
+        }
+    }
+
     /// The set as demonstrations for `target`: unchanged if it was recorded on `target` (its
     /// step time must then equal the robot's), otherwise scaled from `source`, which must be
     /// the robot the set names.

@@ -26,9 +26,17 @@ pub enum LearnError {
     #[error("unusable skill: {0}")]
     Unusable(String),
     /// A learning input is malformed or inconsistent (robot, demonstrations, settings).
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// The KMP Hessian could not be factorised.
     #[error("QP: {0}")]
-    Qp(#[from] QpError),
+    Qp(QpError),
+}
+
+// Each error's message already holds its cause's: no `source`, so that a report of the whole
+// chain (`anyhow`'s `{:#}`) says it once.
+impl From<QpError> for LearnError {
+    fn from(e: QpError) -> Self {
+        LearnError::Qp(e)
+    }
 }

@@ -76,3 +76,70 @@ impl fmt::Display for InputError {
 }
 
 impl std::error::Error for InputError {}
+
+/// A number as messages print it: at most 6 significant digits (`0.7`, `0.123457`,
+/// `1250`), in scientific notation outside `[1e-3, 1e7)` (`1e300`, `2.5e-6`), and `NaN`,
+/// `inf`, `-inf` as such, so that no message prints hundreds of digits for a value that was
+/// typed as `1e300`.
+pub fn num(v: f64) -> String {
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e7).contains(&a) {
+        // 6 significant digits, trailing zeros dropped.
+        let digits = (5 - a.log10().floor() as i32).clamp(0, 9) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{v:.5e}");
+        match s.split_once('e') {
+            Some((m, e)) => {
+                let m = if m.contains('.') {
+                    m.trim_end_matches('0').trim_end_matches('.')
+                } else {
+                    m
+                };
+                format!("{m}e{e}")
+            }
+            None => s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn numbers_print_with_a_sensible_precision() {
+        let cases = [
+            (0.7, "0.7"),
+            (0.8, "0.8"),
+            (-0.0265, "-0.0265"),
+            (0.123456789, "0.123457"),
+            (0.009501081999999994, "0.00950108"),
+            (1250.0, "1250"),
+            (1e9, "1e9"),
+            (1e300, "1e300"),
+            (-2.5e-6, "-2.5e-6"),
+            (1.0 / 3.0 * 1e-5, "3.33333e-6"),
+            (0.0, "0"),
+            (f64::NAN, "NaN"),
+            (f64::NEG_INFINITY, "-inf"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(num(v), want, "{v:e}");
+        }
+    }
+}

@@ -23,9 +23,9 @@ pub mod state;
 pub mod toml_util;
 pub mod vhip;
 
-pub use error::InputError;
+pub use error::{InputError, num};
 pub use footholds::{Footholds, Task};
 pub use reach::{ReachError, ReachLimit, StepOnto, check_reach};
 pub use request::{PlanRequest, RequestError, ValidRequest};
-pub use robot::{Interval, Robot, Side};
+pub use robot::{Interval, Robot, Side, StepTiming};
 pub use state::Eta;

@@ -4,20 +4,29 @@
 use super::error::InputError;
 use super::footholds::Footholds;
 use super::reach::{ReachError, check_reach};
-use super::robot::Robot;
+use super::robot::{Robot, StepTiming};
 use super::state::{Eta, all_finite};
 
 /// What to plan: three footholds with the support side, optionally the robot's current
-/// state and the nominal CoM height over each foothold.
+/// state, the nominal CoM height over each foothold and the timing of the step the next plan
+/// starts with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanRequest {
     /// The three footholds and the support side.
     pub footholds: Footholds,
-    /// The robot's current state (world frame); replaces the first desired point.
+    /// The robot's current state (world frame); replaces the first desired point, and the
+    /// plan starts at its position and velocity exactly whenever a plan that keeps every
+    /// row can (docs/method.md section 13, recursive feasibility).
     pub initial_state: Option<Eta>,
     /// Nominal CoM height above each foothold (previous, current, next) in metres; `None`
     /// uses the robot's `z_c` for all three (eqs. 42-44). Crouching or stretching sets these.
     pub com_heights_m: Option<[f64; 3]>,
+    /// In a receding horizon, the timing of the next plan, which starts at this plan's `T`
+    /// on `current`, `next` and the foothold after (its step onto that foothold). The plan
+    /// then also keeps, at `t = T`, the DCM rows the next plan has at its `t = 0` (eq. 19 on
+    /// `current` and `next` with that timing): the state it reaches at `T` is a start the
+    /// next plan accepts. `None` (a plan executed to `2T`, or a single plan): no such rows.
+    pub next_step: Option<StepTiming>,
 }
 
 impl PlanRequest {
@@ -27,7 +36,15 @@ impl PlanRequest {
             footholds,
             initial_state: None,
             com_heights_m: None,
+            next_step: None,
         }
+    }
+
+    /// The same request for a plan that another plan continues at `T`, with the timing
+    /// `next` ([`PlanRequest::next_step`]).
+    pub fn continued(mut self, next: StepTiming) -> Self {
+        self.next_step = Some(next);
+        self
     }
 
     /// The same request starting from the robot's current state (world frame).
@@ -44,9 +61,14 @@ impl PlanRequest {
     }
 
     /// Check the request for `robot`, once: both steps within reach ([`check_reach`]), a
-    /// finite current state and nominal CoM heights within the robot's height limits.
+    /// finite current state, nominal CoM heights within the robot's height limits and the
+    /// next step's timing within [`StepTiming::check`]'s bounds.
     pub fn validate(&self, robot: &Robot) -> Result<ValidRequest, RequestError> {
         check_reach(robot, &self.footholds).map_err(RequestError::Reach)?;
+        if let Some(next) = &self.next_step {
+            next.check()
+                .map_err(|e| RequestError::Input(e.with_field("next_step")))?;
+        }
         if self.initial_state.as_ref().is_some_and(|s| !all_finite(s)) {
             return Err(RequestError::Input(InputError::field(
                 "initial_state",

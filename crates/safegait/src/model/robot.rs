@@ -88,6 +88,92 @@ impl Interval {
     }
 }
 
+/// Step durations `T` a plan may have (s): the robot's own, a scenario's `[timing]` and every
+/// step's. Below 0.4 s the first double support of a plan is too short to start a step from
+/// the measured state (walks at 0.3 s replanned from states that were not capturable); above
+/// 1.2 s learning and planning grow with the grids (docs/method.md section 9: the reference
+/// grid has `2T / 25 ms + 1` times, at most 97, the dense grid `2T / 1 ms + 1`, at most 2401).
+pub const STEP_TIME_RANGE_S: Interval = Interval::new(0.4, 1.2);
+
+/// Double-support shares `T_d / T` a step may have (eq. 18; the paper uses 0.2).
+pub const DOUBLE_SUPPORT_RATIO_RANGE: Interval = Interval::new(0.1, 0.4);
+
+/// The timing of one step: its duration `T` and its double-support share `T_d / T` (eq. 18).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepTiming {
+    /// Step duration T (s).
+    pub step_time_s: f64,
+    /// `T_d / T`.
+    pub double_support_ratio: f64,
+}
+
+impl StepTiming {
+    /// The robot's own timing.
+    pub fn of(robot: &Robot) -> Self {
+        StepTiming {
+            step_time_s: robot.step_time_s,
+            double_support_ratio: robot.double_support_ratio,
+        }
+    }
+
+    /// `robot` with this step time and double-support ratio.
+    pub fn apply(&self, robot: &Robot) -> Robot {
+        let mut r = robot.clone();
+        r.step_time_s = self.step_time_s;
+        r.double_support_ratio = self.double_support_ratio;
+        r
+    }
+
+    /// Both values within their documented bounds ([`STEP_TIME_RANGE_S`],
+    /// [`DOUBLE_SUPPORT_RATIO_RANGE`]); the error names `step_time_s` or
+    /// `double_support_ratio`.
+    pub fn check(&self) -> Result<(), InputError> {
+        check_in_range(
+            "step_time_s",
+            self.step_time_s,
+            STEP_TIME_RANGE_S,
+            "s",
+            "the step duration T",
+        )?;
+        check_in_range(
+            "double_support_ratio",
+            self.double_support_ratio,
+            DOUBLE_SUPPORT_RATIO_RANGE,
+            "",
+            "T_d / T (eq. 18)",
+        )?;
+        Ok(())
+    }
+}
+
+/// `v` inside `range` (finite), else an error about `field` that prints the value and the
+/// range with [`crate::model::num`] and says what the value is (`what`).
+pub fn check_in_range(
+    field: &str,
+    v: f64,
+    range: Interval,
+    unit: &str,
+    what: &str,
+) -> Result<f64, InputError> {
+    if v.is_finite() && range.contains(v, 0.0) {
+        return Ok(v);
+    }
+    let u = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(InputError::field(
+        field,
+        format!(
+            "{what} must lie in [{}, {}]{u}, got {}",
+            crate::model::num(range.min),
+            crate::model::num(range.max),
+            crate::model::num(v)
+        ),
+    ))
+}
+
 /// Physical parameters of one biped, as the method uses them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Robot {

@@ -3,7 +3,7 @@
 //!
 //! One file per step of a plan: the request as a canonical-frame problem (`problem.rs`,
 //! [`frame`], [`desired`]), the lazy row generation (`planner.rs`, with the scans of
-//! `scan.rs`), the evaluation at 1 kHz (`evaluate.rs`), the report and the errors. The
+//! `scan.rs` and the rows at single times of `point_rows.rs`), the evaluation at 1 kHz (`evaluate.rs`), the report and the errors. The
 //! [`generator`] traits are what LC-KMP and every baseline implement, and [`verify`] checks
 //! any trajectory against the rows of Section IV.
 
@@ -14,6 +14,7 @@ pub mod frame;
 pub mod generator;
 mod lckmp;
 mod planner;
+mod point_rows;
 pub(crate) mod problem;
 mod report;
 mod scan;

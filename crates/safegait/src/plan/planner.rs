@@ -14,7 +14,7 @@ use std::time::Instant;
 
 use crate::constraints::compiled::{CompiledBuffers, CompiledRows, TimeTable};
 use crate::constraints::diagnose;
-use crate::constraints::{Constraints, Family, Label, Phase};
+use crate::constraints::{Constraints, Family, Label, NEXT_START_KEY, Phase, START_KEY};
 use crate::learn::kmp::{BasisTable, LANES, eta_from_basis, row_from_basis};
 use crate::learn::skill::{COARSE_STRIDE, ConstraintTimes, Skill};
 use crate::model::{Eta, PlanRequest};
@@ -23,6 +23,7 @@ use crate::qp::{ActiveSetSolver, DenseQp, QpError};
 use super::desired::DesiredPoint;
 use super::error::PlanError;
 use super::evaluate::{Evaluate, Measured, WorldSamples, evaluate};
+use super::point_rows::{NEXT_START_ROWS, PointRows};
 use super::problem::Problem;
 use super::report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing, Warning};
 use super::scan::{Margins, ScanMode, Scratch, Stats, margins, neighbours, scan};
@@ -148,12 +149,14 @@ struct Core {
 }
 
 /// The rows of one plan as the QP sees them: templates, the table and times they are
-/// evaluated at, and the margins they are tightened by.
+/// evaluated at, the margins they are tightened by, and the rows at single times (the next
+/// plan's start at `T`, the exact start at 0).
 struct RowSource<'a> {
     compiled: &'a CompiledRows<'a>,
     table: &'a BasisTable,
     times: &'a TimeTable,
     margin: Margins,
+    points: PointRows<'a>,
 }
 
 impl RowSource<'_> {
@@ -224,6 +227,19 @@ struct Generation {
     dense_scans: usize,
 }
 
+impl Generation {
+    /// `self` continued by `later` (its result, with the counts of both).
+    fn then(self, later: Generation) -> Generation {
+        Generation {
+            rounds: self.rounds + later.rounds,
+            coarse_scans: self.coarse_scans + later.coarse_scans,
+            local_scans: self.local_scans + later.local_scans,
+            dense_scans: self.dense_scans + later.dense_scans,
+            ..later
+        }
+    }
+}
+
 impl Core {
     fn new(skill: &Skill, settings: PlannerSettings) -> Self {
         let mut solver = ActiveSetSolver::new(
@@ -276,15 +292,41 @@ impl Core {
         } else {
             (&skill.grid, &skill.grid_times)
         };
+        let margin = margins(&self.settings, dense_mode);
+        let t_end = skill.robot.step_time_s;
         let rows = RowSource {
             compiled: &compiled,
             table,
             times,
-            margin: margins(&self.settings, dense_mode),
+            margin,
+            points: PointRows {
+                cons: &problem.cons,
+                at_0: &skill.desired_basis[0],
+                at_t: &skill.desired_basis[2],
+                k_t: nearest_index(times.times(), t_end),
+                rank: skill.basis.rank(),
+                margin: margin[Family::Dcm.index()],
+            },
         };
         self.assemble(skill, &problem, &rows);
         stages.assembly = ms_since(start);
-        let generation = self.generate(skill, &rows, dense_mode, &mut stages);
+        let mut generation = self.generate(skill, &rows, dense_mode, &mut stages);
+        // A plan that misses the requested state is made again from the state exactly.
+        let missed = match (&generation, problem.start.as_ref()) {
+            (Ok(g), Some(state)) if g.converged => {
+                let (dp, dv) = rows.points.start_miss(self.solver.x(), state);
+                (dp > self.settings.exact_start_m || dv > self.settings.exact_start_mps)
+                    .then_some(*state)
+            }
+            _ => None,
+        };
+        if let Some(state) = missed {
+            let again = self.exact_start(skill, &problem, &rows, dense_mode, &state, &mut stages);
+            generation = match (generation, again) {
+                (Ok(first), Ok(second)) => Ok(first.then(second)),
+                (_, again) => again,
+            };
+        }
         let generation = match generation {
             Ok(g) => g,
             Err(e) => {
@@ -294,7 +336,16 @@ impl Core {
                 return Err(self.qp_failure(e));
             }
         };
-        self.measure(skill, &problem, &compiled, generation, stages, start, plan);
+        self.measure(
+            skill,
+            &problem,
+            &compiled,
+            &rows.points,
+            generation,
+            stages,
+            start,
+            plan,
+        );
         self.compiled = compiled.into_buffers();
         std::mem::swap(&mut plan.canonical, &mut problem.cons);
         let Problem {
@@ -310,6 +361,31 @@ impl Core {
         ))
     }
 
+    /// The plan from `state` exactly, after the plan that treated it as a desired point
+    /// missed it ([`PlannerSettings::exact_start_m`]): the start's equalities are added to
+    /// the converged QP and the rows generated again. If no plan keeps every row from the
+    /// state exactly (the QP is infeasible), or the search does not converge, the first plan
+    /// is made again: the closest safe one.
+    fn exact_start(
+        &mut self,
+        skill: &Skill,
+        problem: &Problem,
+        rows: &RowSource,
+        dense_mode: bool,
+        state: &crate::model::Eta,
+        stages: &mut StageTiming,
+    ) -> Result<Generation, QpError> {
+        rows.points
+            .add_start(&mut self.solver, &mut self.scratch, state);
+        match self.generate(skill, rows, dense_mode, stages) {
+            Ok(g) if g.converged => Ok(g),
+            _ => {
+                self.assemble(skill, problem, rows);
+                self.generate(skill, rows, dense_mode, stages)
+            }
+        }
+    }
+
     /// Assembly: the linear term of the desired points, the solver reset, and the previous
     /// plan's active rows (each with its neighbours as candidates) as a warm start.
     fn assemble(&mut self, skill: &Skill, problem: &Problem, rows: &RowSource) {
@@ -320,12 +396,27 @@ impl Core {
         s.a.resize(6 * skill.basis.rank(), 0.0);
         s.labels.clear();
         s.keys.clear();
+        s.next_start_in_qp = 0;
         if !self.warm_start || self.warm.is_empty() {
             return;
         }
         let mut idx = std::mem::take(&mut s.warm_rows);
         idx.clear();
         for &(key, k) in &self.warm {
+            // Rows at single times: the next plan's start rows come back; the exact start
+            // is added only if this plan needs it.
+            if key >= START_KEY {
+                continue;
+            }
+            if key >= NEXT_START_KEY {
+                let i = usize::from(key - NEXT_START_KEY);
+                if i < NEXT_START_ROWS
+                    && let Some(row) = rows.points.add_next_start(&mut self.solver, s, i)
+                {
+                    idx.push(row);
+                }
+                continue;
+            }
             if k >= rows.times.len() {
                 continue;
             }
@@ -477,8 +568,12 @@ impl Core {
         for &(phase, i, k) in &new_rows {
             rows.add_with_neighbours(&mut self.solver, s, phase, i, k, spread, step);
         }
-        let added = !new_rows.is_empty();
+        let mut added = !new_rows.is_empty();
         s.new_rows = new_rows;
+        // The next plan's start rows at T, looked at with every scan.
+        added |=
+            rows.points
+                .add_violated_next_start(&mut self.solver, s, self.settings.constraint_tol);
         added
     }
 
@@ -511,6 +606,7 @@ impl Core {
         skill: &Skill,
         problem: &Problem,
         compiled: &CompiledRows,
+        points: &PointRows,
         generation: Generation,
         mut stages: StageTiming,
         start: Instant,
@@ -528,11 +624,22 @@ impl Core {
                 .filter_map(|&i| keys.get(i).copied()),
         );
         let t_ver = Instant::now();
-        let (dense, grid) = self.verify(skill, compiled, z, &generation);
+        let (mut dense, mut grid) = self.verify(skill, compiled, z, &generation);
         let label_of = |w: Option<(Phase, usize, usize)>, times: &TimeTable| {
             w.map(|(p, i, k)| compiled.row_at(&compiled.templates(p)[i], times, k).label)
         };
-        let dense_worst = label_of(dense.worst, &skill.dense_times);
+        let mut dense_worst = label_of(dense.worst, &skill.dense_times);
+        // The next plan's start rows at T are rows of this plan too.
+        if let Some((v, label)) = points.next_start_violation(z) {
+            let dcm = Family::Dcm.index();
+            for stats in [&mut dense, &mut grid] {
+                stats.by_family[dcm] = stats.by_family[dcm].max(v);
+                stats.max = stats.max.max(v);
+            }
+            if v > 0.0 && v >= dense.max {
+                dense_worst = Some(label);
+            }
+        }
         stages.verification = ms_since(t_ver);
 
         let t_eval = Instant::now();
@@ -599,7 +706,7 @@ impl Core {
                 .active_rows()
                 .iter()
                 .filter_map(|&i| labels.get(i))
-                .filter(|l| l.t <= 0.05)
+                .filter(|l| l.t <= 0.05 && l.family != Family::Start)
                 .copied(),
         );
         build_report(
@@ -745,6 +852,7 @@ fn build_report(p: ReportParts, out: &mut PlanReport) {
             Family::Vertical => spec.vertical,
             Family::Omega => spec.omega,
             Family::Friction => spec.friction,
+            Family::Start => false,
         };
         if on {
             out.violation_by_family.set(f, p.dense.by_family[f.index()]);
@@ -840,6 +948,16 @@ fn verdict(
         return Verdict::Unsafe;
     }
     Verdict::Safe
+}
+
+/// Index of the time in `times` (ascending) nearest to `t`.
+fn nearest_index(times: &[f64], t: f64) -> usize {
+    let k = times.partition_point(|&s| s < t);
+    match (k.checked_sub(1), times.get(k)) {
+        (Some(j), Some(&s)) if (t - times[j]) < (s - t) => j,
+        (Some(j), None) => j,
+        _ => k,
+    }
 }
 
 fn ms_since(t: Instant) -> f64 {

@@ -25,6 +25,9 @@ pub(crate) struct Problem {
     /// The DCM shift (m) and rows of a projected initial state
     /// ([`PlannerSettings::project_uncapturable_state`](super::PlannerSettings)).
     pub(crate) projected: Option<(f64, Vec<String>)>,
+    /// The state the plan starts from (canonical frame; projected if it was), if one was
+    /// given.
+    pub(crate) start: Option<Eta>,
 }
 
 impl Problem {
@@ -58,13 +61,15 @@ impl Problem {
         let canon_f = frame.footholds_to_canonical(&world);
         let mut canon_state = valid.initial_state().map(|s| frame.to_canonical(s));
         let spec = &skill.formulation.constraints;
-        let cons = match recycled {
+        let mut cons = match recycled {
             Some(mut c) => {
                 c.rebuild(robot, &canon_f, spec);
                 c
             }
             None => Constraints::new(robot, &canon_f, spec.clone()),
         };
+        // A plan that another continues keeps that plan's start rows at T.
+        cons.set_next_step(valid.request().next_step.as_ref());
         let mut projected = None;
         if let Some(state) = &mut canon_state {
             // Phase one: a state outside the rows at t = 0 cannot start any safe plan.
@@ -88,6 +93,7 @@ impl Problem {
             desired_mu,
             cons,
             projected,
+            start: canon_state,
         })
     }
 }

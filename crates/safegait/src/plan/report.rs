@@ -203,12 +203,15 @@ impl FamilyViolations {
 
     /// Set the violation of a family (it becomes one of the formulation's).
     pub fn set(&mut self, family: Family, violation: f64) {
-        self.values[family.index()] = Some(violation);
+        if let Some(v) = self.values.get_mut(family.index()) {
+            *v = Some(violation);
+        }
     }
 
-    /// The violation of a family, `None` if the formulation does not have it.
+    /// The violation of a family, `None` if the formulation does not have it
+    /// ([`Family::Start`] is never a violation).
     pub fn get(&self, family: Family) -> Option<f64> {
-        self.values[family.index()]
+        self.values.get(family.index()).copied().flatten()
     }
 
     /// The violation of a family by its name (`"dcm"`, `"cop"`, ...).

@@ -71,6 +71,8 @@ pub(super) struct Scratch {
     pub(super) binding: Vec<Label>,
     /// The QP rows of the warm start.
     pub(super) warm_rows: Vec<usize>,
+    /// The next plan's start rows in the QP (bit `i`: row `i`).
+    pub(super) next_start_in_qp: u8,
 }
 
 impl Scratch {

@@ -16,6 +16,17 @@ pub struct PlannerSettings {
     pub max_rounds: usize,
     /// Largest position error (m) at t = 0 accepted when a current state is given.
     pub initial_state_tol_m: f64,
+    /// A plan from a current state first treats the state as a desired point, near-hard
+    /// like the others (Section VI-C, lever L3), which other desired points and the rows can
+    /// pull it away from. When that plan misses the state's position by more than this (m)
+    /// or its velocity by more than [`PlannerSettings::exact_start_mps`], the start is made
+    /// exact: equalities on the position and velocity at `t = 0` are added and the plan is
+    /// solved again; the desired points give way instead. Only if no plan keeps every row
+    /// from the state exactly is the first plan (the closest safe one) kept
+    /// (docs/method.md section 13). `f64::INFINITY` turns this off.
+    pub exact_start_m: f64,
+    /// The velocity counterpart of [`PlannerSettings::exact_start_m`] (m/s).
+    pub exact_start_mps: f64,
     /// A current state whose DCM lies outside the capture region at `t = 0` (the phase-one
     /// check) is, instead of refused, moved to the nearest capturable state by a change of
     /// its CoM velocity only
@@ -46,6 +57,8 @@ impl Default for PlannerSettings {
             verify_tol: 1e-6,
             max_rounds: 60,
             initial_state_tol_m: 1e-3,
+            exact_start_m: 1e-4,
+            exact_start_mps: 1e-3,
             project_uncapturable_state: false,
             margin_length_m: 1e-6,
             margin_accel_mps2: 1e-3,

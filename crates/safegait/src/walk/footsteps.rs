@@ -86,24 +86,7 @@ impl Segment {
     }
 }
 
-/// Step timing: the duration T and double-support ratio of one step (eq. 18).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct StepTiming {
-    /// Step duration T (s).
-    pub step_time_s: f64,
-    /// `T_d / T`.
-    pub double_support_ratio: f64,
-}
-
-impl StepTiming {
-    /// `robot` with this step time and double-support ratio.
-    pub fn apply(&self, robot: &crate::model::Robot) -> crate::model::Robot {
-        let mut r = robot.clone();
-        r.step_time_s = self.step_time_s;
-        r.double_support_ratio = self.double_support_ratio;
-        r
-    }
-}
+pub use crate::model::StepTiming;
 
 /// Where a foothold came from (for messages).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

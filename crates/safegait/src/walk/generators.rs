@@ -3,9 +3,12 @@
 //!
 //! A plan uses the timing of the step it starts (the step landing on foothold `k+2`) for
 //! both of its steps; the second step is replanned anyway. For every distinct timing the
-//! robot is cloned with that `T` and double-support ratio and a generator is built for it:
-//! for LC-KMP a skill is learned with the demonstrations time-scaled to it (Remark 3
-//! scaling with `DemoSet::scaled_to`, which for the same robot only scales time).
+//! robot is cloned with that `T` and double-support ratio and a generator is built for it.
+//! For LC-KMP the demonstrations are first brought to the scenario's robot at its own step
+//! time (`DemoSet::for_robot`: Remark 3 scaling when they were recorded on another robot),
+//! then time-scaled to the step's `T` (`DemoSet::time_scaled`): a new set with that step
+//! time, from which a skill is learned for the robot with that timing (the set is checked
+//! against it, as every set is against the robot it is for).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -67,19 +70,17 @@ impl GeneratorSet {
             project_uncapturable_state: true,
             ..PlannerSettings::default()
         };
+        // The demonstrations for the scenario's robot at its own step time.
+        let for_robot = scenario
+            .demos
+            .for_robot(&scenario.source_robot, &scenario.robot)?;
         Self::build(scenario, "lc-kmp", |robot| {
-            let set = &scenario.demos;
-            let demos = if set.source_robot == robot.name
-                && (set.step_time_s - robot.step_time_s).abs() < 1e-12
-            {
-                set.clone()
-            } else {
-                set.scaled_to(&scenario.source_robot, robot)
-            };
+            // ... time-scaled to this timing: a set for `robot`, with its step time.
+            let demos = for_robot.time_scaled(robot.step_time_s);
             let skill = Skill::learn(
                 robot,
                 &demos,
-                &scenario.source_robot,
+                robot,
                 &scenario.learn,
                 &scenario.formulation,
             )?;

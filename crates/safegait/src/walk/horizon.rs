@@ -153,6 +153,12 @@ pub fn plan_cycle(
         },
         initial_state: state,
         com_heights_m: Some([a.com_height_m, b.com_height_m, c.com_height_m]),
+        // A plan that the walk continues at T keeps the next plan's start rows there
+        // (recursive feasibility, docs/method.md section 13); a final plan runs to 2T.
+        next_step: match (final_plan, footholds.get(k + 3)) {
+            (false, Some(d)) => Some(d.timing),
+            _ => None,
+        },
     };
     let Some(generator) = generators.get(&timing) else {
         return Err(input(format!(

@@ -48,17 +48,39 @@ impl Mode {
 #[derive(Debug, thiserror::Error)]
 pub enum WalkError {
     /// The scenario or a request is invalid.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// Learning a skill failed.
     #[error("learning the skill: {0}")]
-    Learn(#[from] crate::learn::LearnError),
+    Learn(crate::learn::LearnError),
     /// Building another generator failed.
     #[error("{0}")]
     Generator(String),
     /// The walk cannot start: its first plan failed.
     #[error("the first plan of the walk (cycle 0) failed: {0}")]
-    FirstPlan(#[source] GeneratorError),
+    FirstPlan(GeneratorError),
+}
+
+// The messages hold their causes' messages: no `source`, so that a report of the whole chain
+// (`anyhow`'s `{:#}`) says each once. A learning error about an input is the input error.
+impl From<crate::learn::LearnError> for WalkError {
+    fn from(e: crate::learn::LearnError) -> Self {
+        match e {
+            crate::learn::LearnError::Input(e) => WalkError::Input(e),
+            other => WalkError::Learn(other),
+        }
+    }
+}
+
+impl WalkError {
+    /// True if the error is a plan that failed its safety verification
+    /// ([`crate::plan::PlanError::Unsafe`]; the CLI's exit code 3).
+    pub fn is_unsafe_plan(&self) -> bool {
+        matches!(
+            self,
+            WalkError::FirstPlan(GeneratorError::Plan(crate::plan::PlanError::Unsafe { .. }))
+        )
+    }
 }
 
 /// A cycle whose planning failed; the robot then executes the previous plan to its end
