@@ -831,9 +831,13 @@ fn build_report(p: ReportParts, out: &mut PlanReport) {
             rounds: p.generation.rounds,
         });
     }
-    if err_max > 3e-3 {
-        warnings.push(Warning::DesiredPointMissed { error_m: err_max });
-    }
+    super::report::push_desired_point_warnings(
+        warnings,
+        &p.errors,
+        p.problem.desired_c.map(|d| d.t),
+        &out.active_constraints,
+        3e-3,
+    );
     let speed = final_velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
     if speed > 1e-3 {
         warnings.push(Warning::NotAtRest { speed_mps: speed });
