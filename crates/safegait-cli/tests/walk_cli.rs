@@ -154,7 +154,42 @@ const BASE: &str = "robot = \"walker2\"\nmass_kg = 60.0\n\n[[steps]]\nkind = \"s
 /// and no output directory.
 #[test]
 fn bad_scenarios_are_refused_before_any_simulation() {
-    let cases: [(&str, String, &str); 4] = [
+    let cases: [(&str, String, &str); 11] = [
+        (
+            "count",
+            "[[steps]]\nkind = \"straight\"\ncount = 1000000000\n".to_string(),
+            "field `steps[0].count`",
+        ),
+        (
+            "capture",
+            format!("{BASE}\n[simulation]\ncapture_steps = 0\n"),
+            "field `simulation.capture_steps`",
+        ),
+        (
+            "hold",
+            format!("{BASE}\n[simulation]\nmax_hold_s = 1e7\n"),
+            "field `simulation.max_hold_s`",
+        ),
+        (
+            "components",
+            format!("{BASE}\n[skill]\ncomponents = 5000\n"),
+            "field `skill.components`",
+        ),
+        (
+            "ratio",
+            format!("{BASE}double_support_ratio = 0.01\n"),
+            "field `steps[0].double_support_ratio`",
+        ),
+        (
+            "timing",
+            format!("{BASE}\n[timing]\nstep_time_s = 10\n"),
+            "field `timing.step_time_s`",
+        ),
+        (
+            "position",
+            format!("{BASE}\n[start]\nposition_m = [0.25, -0.1, 0.07, \"yaw\"]\n"),
+            "field `start.position_m`",
+        ),
         (
             "reach",
             format!("{BASE}\n[[steps]]\nkind = \"straight\"\ncount = 2\nlength_m = 0.5\n"),

@@ -283,7 +283,7 @@ fn cases() -> Vec<Case> {
     ));
     c.push(input_case(
         r,
-        "non-positive step time",
+        "non-positive step time (outside [0.4, 1.2] s)",
         rf,
         Some("gait.step_time_s"),
         true,
@@ -291,7 +291,23 @@ fn cases() -> Vec<Case> {
     ));
     c.push(input_case(
         r,
-        "double-support ratio outside (0, 1)",
+        "step time far beyond its range (1e300 s)",
+        rf,
+        Some("gait.step_time_s"),
+        true,
+        robot(&edit(w, "step_time_s = 0.7", "step_time_s = 1e300")),
+    ));
+    c.push(input_case(
+        r,
+        "a length beyond its range",
+        rf,
+        Some("foot.x_max_m"),
+        true,
+        robot(&edit(w, "x_max_m = 0.15", "x_max_m = 1e9")),
+    ));
+    c.push(input_case(
+        r,
+        "double-support ratio outside [0.1, 0.4]",
         rf,
         Some("gait.double_support_ratio"),
         true,
@@ -391,6 +407,38 @@ fn cases() -> Vec<Case> {
         None,
         true,
         footholds(&edit(FOOTHOLDS, "[0.25, -0.1, 0.07]", "[0.25, -0.1]")),
+    ));
+    c.push(input_case(
+        f,
+        "four coordinates instead of three",
+        ff,
+        Some("current"),
+        true,
+        footholds(&edit(
+            FOOTHOLDS,
+            "[0.25, -0.1, 0.07]",
+            "[0.25, -0.1, 0.07, 0.0]",
+        )),
+    ));
+    c.push(input_case(
+        f,
+        "a fourth element that is a string",
+        ff,
+        Some("current"),
+        true,
+        footholds(&edit(
+            FOOTHOLDS,
+            "[0.25, -0.1, 0.07]",
+            "[0.25, -0.1, 0.07, \"yaw\"]",
+        )),
+    ));
+    c.push(input_case(
+        f,
+        "a coordinate beyond its range",
+        ff,
+        Some("next"),
+        true,
+        footholds(&edit(FOOTHOLDS, "0.45", "1e300")),
     ));
     c.push(input_case(
         f,
@@ -560,6 +608,19 @@ fn cases() -> Vec<Case> {
             let lines: Vec<&str> = DEMO_1.lines().collect();
             lines[..8].join("\n") + "\n"
         }),
+    ));
+
+    c.push(input_case(
+        d,
+        "a value beyond its range",
+        d1,
+        Some("cx"),
+        true,
+        with_demo_1(demo_with_row(20, |l| {
+            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+            f[1] = "1e300".into();
+            f.join(",")
+        })),
     ));
 
     let m = "demonstration manifest";
@@ -733,6 +794,12 @@ fn cases() -> Vec<Case> {
         Skill::learn(&ROBOT, &SET, &ROBOT, &cfg, &Formulation::safegait()),
     ));
 
+    let sc = "scenario TOML";
+    let sf_ = Some("scenario.toml");
+    for (what, field, text) in SCENARIO_CASES {
+        c.push(input_case(sc, what, sf_, Some(field), true, scenario(text)));
+    }
+
     let st = "state file (plan --state)";
     let sf = Some("state.toml");
     let state = |t: &str| {
@@ -835,6 +902,105 @@ fn cases() -> Vec<Case> {
     c
 }
 
+/// Parse scenario text labelled `scenario.toml`, as `safegait walk scenario.toml` does.
+fn scenario(text: &str) -> Result<safegait::walk::Scenario, InputError> {
+    safegait::walk::Scenario::from_toml_str(
+        text,
+        Path::new("scenario.toml"),
+        None,
+        &safegait::walk::Overrides::default(),
+    )
+}
+
+/// Scenario cases of issue 20 (items 6-8): (case, field the message must name, text).
+const SCENARIO_CASES: [(&str, &str, &str); 17] = [
+    (
+        "a billion steps",
+        "steps[0].count",
+        "[[steps]]\nkind = \"straight\"\ncount = 1000000000\n",
+    ),
+    (
+        "more than 200 steps in all",
+        "steps[2].count",
+        "[[steps]]\nkind = \"straight\"\ncount = 100\n[[steps]]\nkind = \"straight\"\ncount = 100\n[[steps]]\nkind = \"straight\"\ncount = 1\n",
+    ),
+    (
+        "capture_steps = 1000000000",
+        "simulation.capture_steps",
+        "[simulation]\ncapture_steps = 1000000000\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "capture_steps = 0",
+        "simulation.capture_steps",
+        "[simulation]\ncapture_steps = 0\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "max_hold_s = 1e7",
+        "simulation.max_hold_s",
+        "[simulation]\nmax_hold_s = 1e7\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a step time of 10 s",
+        "timing.step_time_s",
+        "robot = \"coman\"\n[timing]\nstep_time_s = 10\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a per-step time of 0.3 s",
+        "steps[0].step_time_s",
+        "[[steps]]\nkind = \"straight\"\ncount = 2\nstep_time_s = 0.3\n",
+    ),
+    (
+        "a double-support ratio of 0.01",
+        "steps[0].double_support_ratio",
+        "[[steps]]\nkind = \"straight\"\ncount = 2\ndouble_support_ratio = 0.01\n",
+    ),
+    (
+        "5000 GMM components",
+        "skill.components",
+        "[skill]\ncomponents = 5000\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a weight shift off the support polygon",
+        "start.weight_shift_m",
+        "[start]\nstate = \"rest\"\nweight_shift_m = 1e300\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "four coordinates in start.position_m",
+        "start.position_m",
+        "[start]\nposition_m = [0.25, -0.1, 0.07, 1.0]\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a string as fourth coordinate",
+        "start.position_m",
+        "[start]\nposition_m = [0.25, -0.1, 0.07, \"yaw\"]\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a start position beyond its range",
+        "start.position_m",
+        "[start]\nposition_m = [1e300, 0.0, 0.0]\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "101 stones",
+        "steps[0].heights_m",
+        "[[steps]]\nkind = \"stones\"\nheights_m = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+    ),
+    (
+        "a step length of 1e300 m",
+        "steps[0].length_m",
+        "[[steps]]\nkind = \"straight\"\ncount = 2\nlength_m = 1e300\n",
+    ),
+    (
+        "a push of 1e9 N s",
+        "push[0].impulse_Ns",
+        "mass_kg = 60.0\n[[push]]\ntime_s = 0.5\nimpulse_Ns = 1e9\ndirection = \"left\"\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+    (
+        "a DCM gain of 1e6",
+        "controller.dcm_gain_per_s",
+        "[controller]\ndcm_gain_per_s = 1e6\n[[steps]]\nkind = \"straight\"\ncount = 2\n",
+    ),
+];
+
 /// A demonstration file with every time multiplied by `k` (velocities and accelerations are
 /// left alone: only the time column matters for the checks that use it).
 fn stretch_time(csv: &str, k: f64) -> String {
@@ -916,6 +1082,21 @@ fn every_bad_input_is_refused_with_a_located_message_and_the_docs_table_is_curre
             );
         }
         assert!(!c.message.contains("NaN m") && !c.message.is_empty());
+        // One message per refusal: the field is named once (an error chain that repeats its
+        // cause names it again), and numbers are printed with a sensible precision.
+        assert!(
+            c.message.matches("field `").count() <= 1,
+            "{}: {}",
+            c.what,
+            c.message
+        );
+        let longest_digits = c
+            .message
+            .split(|ch: char| !ch.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest_digits <= 12, "{}: {}", c.what, c.message);
     }
     let generated = table(&cases);
     let path = docs_path();

@@ -83,6 +83,29 @@ mod walk {
         (sc, r)
     }
 
+    /// Issue 20, item 1: a time-scaled demonstration set is a set of its own, so Walker2
+    /// walks at every step time in range, per step (the docs' timing example) or for the
+    /// whole walk.
+    #[test]
+    fn walker2_walks_at_every_step_time() {
+        let docs_example = "robot = \"walker2\"\n[[steps]]\nkind = \"straight\"\ncount = 2\nstep_time_s = 0.8\ndouble_support_ratio = 0.25\n[[steps]]\nkind = \"straight\"\ncount = 2\n";
+        let sc = parse(docs_example).expect("the docs' timing example");
+        assert_eq!(sc.timings().len(), 2);
+        let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+        assert_safe_stop("docs' timing example", &r);
+        for t in [0.5, 0.6, 0.8, 1.0] {
+            let text = format!(
+                "robot = \"walker2\"\n[timing]\nstep_time_s = {t}\n[[steps]]\nkind = \"straight\"\ncount = 3\n"
+            );
+            let sc = parse(&text).expect("scenario");
+            let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+            assert_safe_stop(&format!("walker2 at T = {t} s"), &r);
+            // The plans have the requested timing: the last one lasts 2T.
+            let last = r.plans.last().expect("plans");
+            assert!((last.step_time_s - t).abs() < 1e-12, "T = {t}");
+        }
+    }
+
     #[test]
     fn stone_stops_on_the_stone() {
         let (sc, r) = run_builtin("stone");

@@ -14,9 +14,10 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::model::InputError;
+use crate::model::limits::DEMO_VALUE_RANGE;
 use crate::model::state::{ETA_COLUMNS, Eta};
 use crate::model::toml_util::read_text;
+use crate::model::{InputError, num};
 use crate::util::table::{CsvText, fixed, read_records};
 
 use super::Demonstration;
@@ -113,6 +114,19 @@ pub fn parse_demo_csv(text: &str, name: &str) -> Result<ParsedCsv, InputError> {
                 )
                 .at_line(line_no));
             }
+            if !DEMO_VALUE_RANGE.contains(v, 0.0) {
+                return Err(InputError::field(
+                    cname.clone(),
+                    format!(
+                        "column {}: a time or CoM position, velocity or acceleration must lie in [{}, {}] (s, m, m/s, m/s^2), got {}",
+                        col + 1,
+                        num(DEMO_VALUE_RANGE.min),
+                        num(DEMO_VALUE_RANGE.max),
+                        num(v)
+                    ),
+                )
+                .at_line(line_no));
+            }
             row[slot] = v;
         }
         if let (Some(&prev), Some(&prev_line)) = (t.last(), lines.last())
@@ -122,7 +136,8 @@ pub fn parse_demo_csv(text: &str, name: &str) -> Result<ParsedCsv, InputError> {
                 "t",
                 format!(
                     "time must increase strictly: {} s after {} s on line {prev_line}",
-                    row[0], prev
+                    num(row[0]),
+                    num(prev)
                 ),
             )
             .at_line(line_no));

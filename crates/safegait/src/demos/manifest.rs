@@ -19,9 +19,10 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::model::InputError;
+use crate::model::limits::{STEP_TIME_RANGE_S, check_in_range};
 use crate::model::robot::{Robot, Side};
 use crate::model::toml_util::{locate, parse_toml, read_text};
+use crate::model::{InputError, num};
 
 use super::csvfile::{ParsedCsv, demo_csv_string, parse_demo_csv};
 use super::{DemoSet, GeneratorInfo};
@@ -126,7 +127,9 @@ impl DemoSet {
                 "step_time_s",
                 format!(
                     "the demonstrations' step time {} s disagrees with robot {:?}'s step time {} s; expected the T of the robot they were recorded on",
-                    self.step_time_s, source.name, source.step_time_s
+                    num(self.step_time_s),
+                    source.name,
+                    num(source.step_time_s)
                 ),
             ));
         }
@@ -147,12 +150,14 @@ impl DemoSet {
         if m.robot.trim().is_empty() {
             return Err(err_at("robot", "must name the source robot".into()));
         }
-        if !(m.step_time_s.is_finite() && m.step_time_s > 0.0) {
-            return Err(err_at(
-                "step_time_s",
-                format!("must be a positive number, got {}", m.step_time_s),
-            ));
-        }
+        check_in_range(
+            "step_time_s",
+            m.step_time_s,
+            STEP_TIME_RANGE_S,
+            "s",
+            "the step duration T",
+        )
+        .map_err(|e| err_at("step_time_s", e.message))?;
         let support: Side = m
             .support
             .parse()
@@ -478,8 +483,9 @@ fn check_window(parsed: &ParsedCsv, step_time_s: f64) -> Result<(), InputError> 
         return Err(InputError::field(
             "t",
             format!(
-                "the time column must start at 0 (within one sample interval, {first_gap} s), got {} s",
-                t[0]
+                "the time column must start at 0 (within one sample interval, {} s), got {} s",
+                num(first_gap),
+                num(t[0])
             ),
         )
         .at_line(parsed.lines[0]));
@@ -490,9 +496,11 @@ fn check_window(parsed: &ParsedCsv, step_time_s: f64) -> Result<(), InputError> 
         return Err(InputError::field(
             "t",
             format!(
-                "the time column must end at 2T = 2 x step_time_s = {end} s (within one sample \
-                 interval, {last_gap} s), got {} s",
-                t[n - 1]
+                "the time column must end at 2T = 2 x step_time_s = {} s (within one sample \
+                 interval, {} s), got {} s",
+                num(end),
+                num(last_gap),
+                num(t[n - 1])
             ),
         )
         .at_line(parsed.lines[n - 1]));

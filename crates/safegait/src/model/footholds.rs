@@ -7,8 +7,9 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::model::InputError;
+use crate::model::limits::{COORDINATE_RANGE_M, check_in_range};
 use crate::model::robot::{Robot, Side};
-use crate::model::toml_util::{locate, parse_toml, read_text};
+use crate::model::toml_util::{locate, parse_toml, read_text, xyz};
 
 /// The three footholds a plan needs (centres of the soles, world frame, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,8 +80,11 @@ impl std::str::FromStr for Task {
 #[derive(Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct FootholdsFile {
+    #[serde(deserialize_with = "xyz")]
     previous: [f64; 3],
+    #[serde(deserialize_with = "xyz")]
     current: [f64; 3],
+    #[serde(deserialize_with = "xyz")]
     next: [f64; 3],
     support: Side,
 }
@@ -114,6 +118,10 @@ impl Footholds {
                     0,
                     key,
                 )));
+            }
+            for x in v {
+                check_in_range(key, x, COORDINATE_RANGE_M, "m", "a coordinate")
+                    .map_err(|e| label(locate(e, text, "", 0, key)))?;
             }
         }
         Ok(Footholds {

@@ -9,12 +9,14 @@
 //! - [`reach`]: whether both steps of a plan are within the robot's reach;
 //! - [`vhip`]: the variable-height inverted pendulum's omega, DCM and CoP (eqs. 7-9);
 //! - [`error`]: located input errors (file, line, field);
+//! - [`limits`]: the documented range of every number an input file gives;
 //! - [`toml_util`]: TOML parsing with located errors, shared by every loader.
 //!
 //! Nothing here imports from a layer above (see `docs/architecture.md`).
 
 pub mod error;
 pub mod footholds;
+pub mod limits;
 pub mod reach;
 pub mod request;
 pub mod robot;

@@ -9,6 +9,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::model::InputError;
+use crate::model::limits::{DOUBLE_SUPPORT_RATIO_RANGE, STEP_TIME_RANGE_S, check_in_range};
 use crate::model::toml_util::{locate, parse_toml, read_text};
 
 /// Which foot carries the robot during the first step of a plan (the foothold `d^i`).
@@ -88,16 +89,6 @@ impl Interval {
     }
 }
 
-/// Step durations `T` a plan may have (s): the robot's own, a scenario's `[timing]` and every
-/// step's. Below 0.4 s the first double support of a plan is too short to start a step from
-/// the measured state (walks at 0.3 s replanned from states that were not capturable); above
-/// 1.2 s learning and planning grow with the grids (docs/method.md section 9: the reference
-/// grid has `2T / 25 ms + 1` times, at most 97, the dense grid `2T / 1 ms + 1`, at most 2401).
-pub const STEP_TIME_RANGE_S: Interval = Interval::new(0.4, 1.2);
-
-/// Double-support shares `T_d / T` a step may have (eq. 18; the paper uses 0.2).
-pub const DOUBLE_SUPPORT_RATIO_RANGE: Interval = Interval::new(0.1, 0.4);
-
 /// The timing of one step: its duration `T` and its double-support share `T_d / T` (eq. 18).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StepTiming {
@@ -144,34 +135,6 @@ impl StepTiming {
         )?;
         Ok(())
     }
-}
-
-/// `v` inside `range` (finite), else an error about `field` that prints the value and the
-/// range with [`crate::model::num`] and says what the value is (`what`).
-pub fn check_in_range(
-    field: &str,
-    v: f64,
-    range: Interval,
-    unit: &str,
-    what: &str,
-) -> Result<f64, InputError> {
-    if v.is_finite() && range.contains(v, 0.0) {
-        return Ok(v);
-    }
-    let u = if unit.is_empty() {
-        String::new()
-    } else {
-        format!(" {unit}")
-    };
-    Err(InputError::field(
-        field,
-        format!(
-            "{what} must lie in [{}, {}]{u}, got {}",
-            crate::model::num(range.min),
-            crate::model::num(range.max),
-            crate::model::num(v)
-        ),
-    ))
 }
 
 /// Physical parameters of one biped, as the method uses them.
@@ -392,31 +355,170 @@ impl Robot {
         if self.name.trim().is_empty() {
             return Err(("", "name", InputError::field("name", "must not be empty")));
         }
-        positive(self.gravity_mps2, "", "gravity_mps2")?;
-        positive(self.friction_coefficient, "", "friction_coefficient")?;
-        positive(self.step_time_s, "gait", "step_time_s")?;
-        positive(self.nominal_com_height_m, "gait", "nominal_com_height_m")?;
-        positive(self.nominal_step_width_m, "gait", "nominal_step_width_m")?;
-        if !(self.double_support_ratio > 0.0 && self.double_support_ratio < 1.0) {
-            return Err((
+        // Every number within its documented range first (`model::limits`), so that the
+        // checks of consistency below only see plausible values.
+        use crate::model::limits::{
+            FRICTION_RANGE, GRAVITY_RANGE_MPS2, OMEGA_RANGE_PER_S, ROBOT_LENGTH_RANGE_M,
+        };
+        let (len, om) = (ROBOT_LENGTH_RANGE_M, OMEGA_RANGE_PER_S);
+        let ranged: [(f64, &'static str, &'static str, Interval, &str, &str); 20] = [
+            (
+                self.gravity_mps2,
+                "",
+                "gravity_mps2",
+                GRAVITY_RANGE_MPS2,
+                "m/s^2",
+                "g",
+            ),
+            (
+                self.friction_coefficient,
+                "",
+                "friction_coefficient",
+                FRICTION_RANGE,
+                "",
+                "the friction coefficient u (eq. 25)",
+            ),
+            (
+                self.step_time_s,
+                "gait",
+                "step_time_s",
+                STEP_TIME_RANGE_S,
+                "s",
+                "the step duration T",
+            ),
+            (
+                self.double_support_ratio,
                 "gait",
                 "double_support_ratio",
-                InputError::field(
-                    "gait.double_support_ratio",
-                    format!(
-                        "must lie strictly between 0 and 1 (T_d / T), got {}",
-                        self.double_support_ratio
-                    ),
-                ),
-            ));
-        }
-        if !self.nominal_step_length_m.is_finite() {
-            return Err((
+                DOUBLE_SUPPORT_RATIO_RANGE,
+                "",
+                "T_d / T (eq. 18)",
+            ),
+            (
+                self.nominal_com_height_m,
+                "gait",
+                "nominal_com_height_m",
+                len,
+                "m",
+                "z_c",
+            ),
+            (
+                self.nominal_step_length_m,
                 "gait",
                 "nominal_step_length_m",
-                InputError::field("gait.nominal_step_length_m", "must be finite"),
-            ));
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.nominal_step_width_m,
+                "gait",
+                "nominal_step_width_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.step_length_m.min,
+                "step_limits",
+                "length_min_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.step_length_m.max,
+                "step_limits",
+                "length_max_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.step_width_right_m.min,
+                "step_limits",
+                "width_min_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.step_width_right_m.max,
+                "step_limits",
+                "width_max_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.max_step_rise_m,
+                "step_limits",
+                "max_rise_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (self.foot_x_m.min, "foot", "x_min_m", len, "m", "a length"),
+            (self.foot_x_m.max, "foot", "x_max_m", len, "m", "a length"),
+            (
+                self.foot_y_right_m.min,
+                "foot",
+                "y_min_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.foot_y_right_m.max,
+                "foot",
+                "y_max_m",
+                len,
+                "m",
+                "a length",
+            ),
+            (
+                self.omega_per_s.min,
+                "omega",
+                "min_per_s",
+                om,
+                "1/s",
+                "omega (eq. 10)",
+            ),
+            (
+                self.omega_per_s.max,
+                "omega",
+                "max_per_s",
+                om,
+                "1/s",
+                "omega (eq. 10)",
+            ),
+            (
+                self.height_m.min,
+                "height",
+                "min_m",
+                len,
+                "m",
+                "a height (eq. 23)",
+            ),
+            (
+                self.height_m.max,
+                "height",
+                "max_m",
+                len,
+                "m",
+                "a height (eq. 23)",
+            ),
+        ];
+        for (v, table, key, range, unit, what) in ranged {
+            let field = if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            };
+            check_in_range(&field, v, range, unit, what).map_err(|e| (table, key, e))?;
         }
+        positive(self.nominal_com_height_m, "gait", "nominal_com_height_m")?;
+        positive(self.nominal_step_width_m, "gait", "nominal_step_width_m")?;
         ordered(
             self.step_length_m,
             "step_limits",

@@ -6,6 +6,24 @@ use serde::de::DeserializeOwned;
 
 use crate::model::InputError;
 
+/// A coordinate triple `[x, y, z]` (`#[serde(deserialize_with = "xyz")]`): exactly three
+/// numbers. Serde's `[f64; 3]` reads the first three elements of a longer array and ignores
+/// the rest (`[0.25, -0.1, 0.07, "yaw"]` was accepted), so the array is read whole and its
+/// length checked; the error is serde's own `invalid length N, expected ...`, which the
+/// TOML parser locates at the array's line.
+pub fn xyz<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    use serde::Deserialize;
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+        serde::de::Error::invalid_length(v.len(), &"an array of length 3 ([x, y, z] in metres)")
+    })
+}
+
+/// [`xyz`] for an optional key (`#[serde(default, deserialize_with = "xyz_opt")]`).
+pub fn xyz_opt<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    xyz(d).map(Some)
+}
+
 /// Read a whole file, naming it in the error.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
     std::fs::read_to_string(path)

@@ -77,13 +77,7 @@ impl GeneratorSet {
         Self::build(scenario, "lc-kmp", |robot| {
             // ... time-scaled to this timing: a set for `robot`, with its step time.
             let demos = for_robot.time_scaled(robot.step_time_s);
-            let skill = Skill::learn(
-                robot,
-                &demos,
-                robot,
-                &scenario.learn,
-                &scenario.formulation,
-            )?;
+            let skill = Skill::learn(robot, &demos, robot, &scenario.learn, &scenario.formulation)?;
             Ok(Box::new(LcKmp::with_settings(
                 Arc::new(skill),
                 settings.clone(),

@@ -6,22 +6,50 @@ use crate::sim::controller::Gains;
 use crate::sim::push::{Push, PushDirection, PushSize};
 
 use super::SimSettings;
-use super::file::{
-    BrakeTable, ControllerTable, Loc, PushTable, SimulationTable, finite, finite_positive,
+use crate::model::limits::{
+    CAPTURE_STEPS, DCM_GAIN_RANGE_PER_S, DIRECTION_RANGE_DEG, HEIGHT_KD_RANGE_PER_S,
+    HEIGHT_KP_RANGE_PER_S2, IMPULSE_RANGE_NS, MAX_HOLD_RANGE_S, PUSH_VELOCITY_RANGE_MPS,
+    STOP_SPEED_RANGE_MPS,
 };
+use crate::model::num;
+
+use super::file::{BrakeTable, ControllerTable, Loc, PushTable, SimulationTable, counted, ranged};
 
 /// The `[simulation]` table.
 pub(super) fn sim(simt: Option<SimulationTable>, loc: &Loc) -> Result<SimSettings, InputError> {
     // Simulation settings (needed for the push window).
     let simt = simt.unwrap_or_default();
     let sim = SimSettings {
-        capture_steps: simt.capture_steps.unwrap_or(3),
+        capture_steps: match simt.capture_steps {
+            Some(n) => counted(
+                loc,
+                ("simulation", None, "capture_steps"),
+                n,
+                CAPTURE_STEPS,
+                "the steps N of the fall detector's capture regions",
+            )?,
+            None => 3,
+        },
         stop_speed_mps: match simt.stop_speed_mps {
-            Some(v) => finite_positive(loc, "simulation", None, "stop_speed_mps", v)?,
+            Some(v) => ranged(
+                loc,
+                ("simulation", None, "stop_speed_mps"),
+                v,
+                STOP_SPEED_RANGE_MPS,
+                "m/s",
+                "the stop speed",
+            )?,
             None => 1e-3,
         },
         max_hold_s: match simt.max_hold_s {
-            Some(v) => finite_positive(loc, "simulation", None, "max_hold_s", v)?,
+            Some(v) => ranged(
+                loc,
+                ("simulation", None, "max_hold_s"),
+                v,
+                MAX_HOLD_RANGE_S,
+                "s",
+                "the wait for the stop",
+            )?,
             None => 3.0,
         },
     };
@@ -47,7 +75,7 @@ pub(super) fn pushes(
                 "time_s",
                 format!(
                     "a push must happen at a time t >= 0 s (the walk starts at t = 0), got {}",
-                    p.time_s
+                    num(p.time_s)
                 ),
             ));
         }
@@ -57,19 +85,19 @@ pub(super) fn pushes(
                 "push",
                 Some(i),
                 "time_s",
-                format!("a push at t = {} s comes after the simulation ends (at most {horizon:.3} s: the walk ends at {walk_end:.3} s, plus max_hold_s)", p.time_s),
+                format!("a push at t = {} s comes after the simulation ends (at most {horizon:.3} s: the walk ends at {walk_end:.3} s, plus max_hold_s)", num(p.time_s)),
             ));
         }
         let size = match (p.impulse_ns, p.velocity_mps) {
             (Some(j), None) => {
-                if !(j.is_finite() && j >= 0.0) {
-                    return Err(loc.err(
-                        "push",
-                        Some(i),
-                        "impulse_Ns",
-                        format!("must be a non-negative number, got {j}"),
-                    ));
-                }
+                ranged(
+                    loc,
+                    ("push", Some(i), "impulse_Ns"),
+                    j,
+                    IMPULSE_RANGE_NS,
+                    "N s",
+                    "the impulse",
+                )?;
                 if mass_kg.is_none() {
                     return Err(loc.err(
                         "push",
@@ -81,14 +109,14 @@ pub(super) fn pushes(
                 PushSize::ImpulseNs(j)
             }
             (None, Some(v)) => {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(loc.err(
-                        "push",
-                        Some(i),
-                        "velocity_mps",
-                        format!("must be a non-negative number, got {v}"),
-                    ));
-                }
+                ranged(
+                    loc,
+                    ("push", Some(i), "velocity_mps"),
+                    v,
+                    PUSH_VELOCITY_RANGE_MPS,
+                    "m/s",
+                    "the velocity change",
+                )?;
                 PushSize::VelocityMps(v)
             }
             _ => {
@@ -109,7 +137,14 @@ pub(super) fn pushes(
                     format!("unknown direction {name:?}; expected forward, backward, left, right (or direction_deg)"),
                 )
             })?,
-            (None, Some(d)) => PushDirection::Degrees(finite(loc, "push", Some(i), "direction_deg", d)?),
+            (None, Some(d)) => PushDirection::Degrees(ranged(
+                loc,
+                ("push", Some(i), "direction_deg"),
+                d,
+                DIRECTION_RANGE_DEG,
+                "deg",
+                "the direction",
+            )?),
             _ => {
                 return Err(loc.err(
                     "push",
@@ -143,7 +178,10 @@ pub(super) fn brake(
                     "brake",
                     None,
                     "time_s",
-                    format!("the brake must happen at a time t >= 0 s, got {}", b.time_s),
+                    format!(
+                        "the brake must happen at a time t >= 0 s, got {}",
+                        num(b.time_s)
+                    ),
                 ));
             }
             if b.time_s >= last_start {
@@ -153,7 +191,7 @@ pub(super) fn brake(
                     "time_s",
                     format!(
                         "a brake at t = {} s has no effect: the last plan (which stops anyway) starts at {last_start:.3} s",
-                        b.time_s
+                        num(b.time_s)
                     ),
                 ));
             }
@@ -171,15 +209,36 @@ pub(super) fn gains(ct: Option<ControllerTable>, loc: &Loc) -> Result<Gains, Inp
     let dg = Gains::default();
     let gains = Gains {
         dcm_per_s: match ct.dcm_gain_per_s {
-            Some(v) => finite_positive(loc, "controller", None, "dcm_gain_per_s", v)?,
+            Some(v) => ranged(
+                loc,
+                ("controller", None, "dcm_gain_per_s"),
+                v,
+                DCM_GAIN_RANGE_PER_S,
+                "1/s",
+                "the DCM gain",
+            )?,
             None => dg.dcm_per_s,
         },
         height_kp: match ct.height_kp_per_s2 {
-            Some(v) => finite_positive(loc, "controller", None, "height_kp_per_s2", v)?,
+            Some(v) => ranged(
+                loc,
+                ("controller", None, "height_kp_per_s2"),
+                v,
+                HEIGHT_KP_RANGE_PER_S2,
+                "1/s^2",
+                "the height stiffness",
+            )?,
             None => dg.height_kp,
         },
         height_kd: match ct.height_kd_per_s {
-            Some(v) => finite_positive(loc, "controller", None, "height_kd_per_s", v)?,
+            Some(v) => ranged(
+                loc,
+                ("controller", None, "height_kd_per_s"),
+                v,
+                HEIGHT_KD_RANGE_PER_S,
+                "1/s",
+                "the height damping",
+            )?,
             None => dg.height_kd,
         },
     };

@@ -5,8 +5,13 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::model::InputError;
+use crate::model::limits::{
+    DOUBLE_SUPPORT_RATIO_RANGE, STEP_TIME_RANGE_S, check_count, check_in_range,
+};
+use crate::model::num;
+use crate::model::robot::Interval;
 use crate::model::robot::Side;
-use crate::model::toml_util::key_line;
+use crate::model::toml_util::{key_line, xyz_opt};
 
 use super::super::footsteps::StepTiming;
 use super::TICK_S;
@@ -45,6 +50,7 @@ pub(super) struct SkillTable {
 #[serde(deny_unknown_fields)]
 pub(super) struct StartTable {
     pub(super) support: Option<Side>,
+    #[serde(default, deserialize_with = "xyz_opt")]
     pub(super) position_m: Option<[f64; 3]>,
     pub(super) width_m: Option<f64>,
     pub(super) state: Option<String>,
@@ -147,25 +153,6 @@ impl Loc<'_> {
     }
 }
 
-pub(super) fn finite_positive(
-    loc: &Loc,
-    table: &str,
-    occ: Option<usize>,
-    key: &str,
-    v: f64,
-) -> Result<f64, InputError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(loc.err(
-            table,
-            occ,
-            key,
-            format!("must be a positive number, got {v}"),
-        ))
-    }
-}
-
 pub(super) fn finite(
     loc: &Loc,
     table: &str,
@@ -176,8 +163,31 @@ pub(super) fn finite(
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(loc.err(table, occ, key, format!("must be finite, got {v}")))
+        Err(loc.err(table, occ, key, format!("must be finite, got {}", num(v))))
     }
+}
+
+/// `v` within its documented `range` ([`check_in_range`]), located at `table[occ].key`.
+pub(super) fn ranged(
+    loc: &Loc,
+    (table, occ, key): (&str, Option<usize>, &str),
+    v: f64,
+    range: Interval,
+    unit: &str,
+    what: &str,
+) -> Result<f64, InputError> {
+    check_in_range(key, v, range, unit, what).map_err(|e| loc.err(table, occ, key, e.message))
+}
+
+/// `n` within its documented range ([`check_count`]), located at `table[occ].key`.
+pub(super) fn counted(
+    loc: &Loc,
+    (table, occ, key): (&str, Option<usize>, &str),
+    n: usize,
+    range: (usize, usize),
+    what: &str,
+) -> Result<usize, InputError> {
+    check_count(key, n, range, what).map_err(|e| loc.err(table, occ, key, e.message))
 }
 
 pub(super) fn check_timing(
@@ -190,15 +200,23 @@ pub(super) fn check_timing(
 ) -> Result<StepTiming, InputError> {
     let step_time_s = match t {
         Some(t) => {
-            let t = finite_positive(loc, table, occ, "step_time_s", t)?;
+            let t = ranged(
+                loc,
+                (table, occ, "step_time_s"),
+                t,
+                STEP_TIME_RANGE_S,
+                "s",
+                "the step duration T",
+            )?;
             let ms = t / TICK_S;
-            if (ms - ms.round()).abs() > 1e-6 || ms.round() < 10.0 {
+            if (ms - ms.round()).abs() > 1e-6 {
                 return Err(loc.err(
                     table,
                     occ,
                     "step_time_s",
                     format!(
-                        "must be a whole number of milliseconds (the simulation runs at 1 kHz) and at least 0.01 s, got {t}"
+                        "must be a whole number of milliseconds (the simulation runs at 1 kHz), got {} s",
+                        num(t)
                     ),
                 ));
             }
@@ -207,15 +225,14 @@ pub(super) fn check_timing(
         None => default.step_time_s,
     };
     let double_support_ratio = match r {
-        Some(r) if r.is_finite() && r > 0.0 && r < 1.0 => r,
-        Some(r) => {
-            return Err(loc.err(
-                table,
-                occ,
-                "double_support_ratio",
-                format!("must lie strictly between 0 and 1 (T_d / T, eq. 18), got {r}"),
-            ));
-        }
+        Some(r) => ranged(
+            loc,
+            (table, occ, "double_support_ratio"),
+            r,
+            DOUBLE_SUPPORT_RATIO_RANGE,
+            "",
+            "T_d / T (eq. 18)",
+        )?,
         None => default.double_support_ratio,
     };
     Ok(StepTiming {

@@ -9,7 +9,9 @@ use crate::model::InputError;
 use crate::model::robot::Robot;
 
 use super::Overrides;
-use super::file::{Loc, ScenarioFile, SkillTable, finite_positive};
+use crate::model::limits::{COMPONENTS, MASS_RANGE_KG};
+
+use super::file::{Loc, ScenarioFile, SkillTable, counted, ranged};
 
 /// A path written in the scenario, relative to the scenario's directory (`base_dir`) when
 /// such a file exists there; names of built-in robots stay names.
@@ -51,7 +53,14 @@ pub(super) fn robot(
         }
     };
     let mass_kg = match file.mass_kg {
-        Some(m) => Some(finite_positive(loc, "", None, "mass_kg", m)?),
+        Some(m) => Some(ranged(
+            loc,
+            ("", None, "mass_kg"),
+            m,
+            MASS_RANGE_KG,
+            "kg",
+            "the robot's mass",
+        )?),
         None => None,
     };
 
@@ -133,10 +142,13 @@ pub(super) fn skill(
     })?;
     let mut learn = LearnConfig::default();
     if let Some(c) = skill.components {
-        if c == 0 {
-            return Err(loc.err("skill", None, "components", "must be at least 1"));
-        }
-        learn.gmm.components = c;
+        learn.gmm.components = counted(
+            loc,
+            ("skill", None, "components"),
+            c,
+            COMPONENTS,
+            "the number of GMM components (eq. 29)",
+        )?;
     }
 
     Ok(SkillSpec {

@@ -10,8 +10,12 @@ use crate::model::footholds::Footholds;
 use crate::model::robot::{Robot, Side};
 
 use super::super::footsteps::{Foothold, Segment, StepTiming, generate};
+use crate::model::limits::{COORDINATE_RANGE_M, MAX_FOOTHOLDS, STEP_RANGE_M, STEPS_PER_SEGMENT};
+use crate::model::num;
+use crate::model::robot::Interval;
+
 use super::file::{
-    Loc, ScenarioFile, StartTable, StepsTable, check_timing, finite, finite_positive,
+    Loc, ScenarioFile, StartTable, StepsTable, check_timing, counted, finite, ranged,
 };
 use super::{StartState, TICK_S};
 
@@ -70,14 +74,28 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
     let start_pos = match st.position_m {
         Some(p) => {
             for v in p {
-                finite(loc, "start", None, "position_m", v)?;
+                ranged(
+                    loc,
+                    ("start", None, "position_m"),
+                    v,
+                    COORDINATE_RANGE_M,
+                    "m",
+                    "a coordinate",
+                )?;
             }
             Vector3::from(p)
         }
         None => Vector3::zeros(),
     };
     let start_width = match st.width_m {
-        Some(w) => finite_positive(loc, "start", None, "width_m", w)?,
+        Some(w) => ranged(
+            loc,
+            ("start", None, "width_m"),
+            w,
+            Interval::new(1e-3, STEP_RANGE_M.max),
+            "m",
+            "the width between the initial feet",
+        )?,
         None => robot.nominal_step_width_m,
     };
     let start = match st.state.as_deref() {
@@ -92,15 +110,22 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
             }
             StartState::Walking
         }
-        Some("rest") => StartState::Rest {
-            weight_shift_m: finite(
-                loc,
-                "start",
-                None,
-                "weight_shift_m",
-                st.weight_shift_m.unwrap_or(0.0),
-            )?,
-        },
+        Some("rest") => {
+            // A rest start is statically stable: the CoM over the support polygon of both
+            // feet, whose lateral extent is the width between the feet plus each sole's
+            // outer half.
+            let half = start_width / 2.0 + robot.foot_y_right_m.max.max(-robot.foot_y_right_m.min);
+            StartState::Rest {
+                weight_shift_m: ranged(
+                    loc,
+                    ("start", None, "weight_shift_m"),
+                    st.weight_shift_m.unwrap_or(0.0),
+                    Interval::new(-half, half),
+                    "m",
+                    "the CoM offset from the midpoint (the CoM at rest over the support polygon of both feet)",
+                )?,
+            }
+        }
         Some(other) => {
             return Err(loc.err(
                 "start",
@@ -140,8 +165,26 @@ pub(super) fn footholds(
     }
     let mut segments = Vec::new();
     let mut timings = Vec::new();
+    // Two initial feet, then every step; bounded before any foothold is made.
+    let mut total = 2usize;
     for (i, s) in file.steps.iter().enumerate() {
         let (seg, timing) = parse_segment(loc, i, s, start_width, robot, default_timing)?;
+        total += seg.len();
+        if total > MAX_FOOTHOLDS {
+            let key = match s.kind.as_str() {
+                "stones" => "heights_m",
+                "foothold" => "kind",
+                _ => "count",
+            };
+            return Err(loc.err(
+                "steps",
+                Some(i),
+                key,
+                format!(
+                    "the walk would have {total} footholds with this table; at most {MAX_FOOTHOLDS} (200 steps)"
+                ),
+            ));
+        }
         segments.push(seg);
         timings.push(timing);
     }
@@ -177,8 +220,13 @@ pub(super) fn footholds(
                 Some(i),
                 "dz_m",
                 format!(
-                    "from foothold {} the nominal CoM height would be z_c + dz = {} + {} = {:.4} m, outside the robot's height limits [{}, {}] m (eq. 23)",
-                    h.from_step, robot.nominal_com_height_m, dz, zc, robot.height_m.min, robot.height_m.max
+                    "from foothold {} the nominal CoM height would be z_c + dz = {} + {} = {} m, outside the robot's height limits [{}, {}] m (eq. 23)",
+                    h.from_step,
+                    num(robot.nominal_com_height_m),
+                    num(dz),
+                    num(zc),
+                    num(robot.height_m.min),
+                    num(robot.height_m.max)
                 ),
             ));
         }
@@ -252,20 +300,42 @@ fn parse_segment(
             ));
         }
     }
+    // Lengths within a range beyond any reach (the reach check then names the foothold),
+    // absolute coordinates within the world's range.
+    let length = |key: &str, v: f64| {
+        let range = if s.kind == "foothold" {
+            COORDINATE_RANGE_M
+        } else {
+            STEP_RANGE_M
+        };
+        ranged(loc, (t, o, key), v, range, "m", "a length")
+    };
     let width = match s.width_m {
-        Some(w) => finite_positive(loc, t, o, "width_m", w)?,
+        Some(w) => ranged(
+            loc,
+            (t, o, "width_m"),
+            w,
+            Interval::new(1e-3, STEP_RANGE_M.max),
+            "m",
+            "a step width",
+        )?,
         None => default_width,
     };
     let count = |c: Option<usize>| -> Result<usize, InputError> {
         match c {
-            Some(0) => Err(loc.err(t, o, "count", "must be at least 1")),
-            Some(c) => Ok(c),
+            Some(c) => counted(
+                loc,
+                (t, o, "count"),
+                c,
+                STEPS_PER_SEGMENT,
+                "the number of steps",
+            ),
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs count", s.kind))),
         }
     };
     let need = |v: Option<f64>, key: &str| -> Result<f64, InputError> {
         match v {
-            Some(v) => finite(loc, t, o, key, v),
+            Some(v) => length(key, v),
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs {key}", s.kind))),
         }
     };
@@ -273,12 +343,12 @@ fn parse_segment(
         "straight" => Segment::Straight {
             count: count(s.count)?,
             length: match s.length_m {
-                Some(v) => finite(loc, t, o, "length_m", v)?,
+                Some(v) => length("length_m", v)?,
                 None => robot.nominal_step_length_m,
             },
             width,
             rise: match s.rise_m {
-                Some(v) => finite(loc, t, o, "rise_m", v)?,
+                Some(v) => length("rise_m", v)?,
                 None => 0.0,
             },
         },
@@ -298,12 +368,19 @@ fn parse_segment(
                     "kind \"stones\" needs a non-empty list heights_m (one stone per step)",
                 ));
             }
+            counted(
+                loc,
+                (t, o, "heights_m"),
+                heights.len(),
+                STEPS_PER_SEGMENT,
+                "the number of stones",
+            )?;
             for h in &heights {
-                finite(loc, t, o, "heights_m", *h)?;
+                length("heights_m", *h)?;
             }
             Segment::Stones {
                 length: match s.length_m {
-                    Some(v) => finite(loc, t, o, "length_m", v)?,
+                    Some(v) => length("length_m", v)?,
                     None => robot.nominal_step_length_m,
                 },
                 width,
