@@ -48,9 +48,14 @@ fn walk_without_a_scenario_runs_stairs_and_prints_the_issue_keys() {
         "steps",
         "plans",
         "plan_ms",
+        "not_capturable",
+        "not_capturable_pushed",
+        "not_capturable_unpushed",
     ] {
         assert!(v.get(key).is_some(), "missing key {key}");
     }
+    // An unpushed walk replans from capturable states only (plans chain, issue 20).
+    assert_eq!(v["not_capturable_unpushed"], 0);
     assert_eq!(v["fell"], false);
     assert_eq!(v["stopped"], true);
     assert!(v["final_speed_mps"].as_f64().is_some_and(|s| s < 1e-3));

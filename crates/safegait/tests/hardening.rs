@@ -727,6 +727,21 @@ fn cases() -> Vec<Case> {
         "rise beyond the vertical limits",
         SKILL.plan(&PlanRequest::new(rise)),
     ));
+    // Issue 20, item 5: a rise exactly at the limit (the height range) leaves a zero-width
+    // height window over both feet; the reach check refuses it naming the rise, rather
+    // than the QP with a list of conflicting rows.
+    for (what, dz) in [
+        ("rise exactly at max_rise_m", 0.0),
+        ("rise 2 micrometres below max_rise_m", -2e-6),
+    ] {
+        let mut at = Task::Task1.footholds(&ROBOT);
+        at.next.z = at.current.z + ROBOT.max_step_rise_m + dz;
+        let r = SKILL.plan(&PlanRequest::new(at));
+        if let Err(PlanError::Infeasible(i)) = &r {
+            assert_eq!(i.family, ConstraintFamily::StepRise, "{what}: {i}");
+        }
+        c.push(infeasible_case(p, what, r));
+    }
     c.push(infeasible_case(
         p,
         "a current state that is not capturable",

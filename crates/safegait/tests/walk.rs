@@ -346,6 +346,22 @@ mod walk {
             s.replan_events
         );
         assert!(s.replan_events.iter().all(|e| e.kind != "failed"));
+        // Counted as pushed: the push (3.15 s) came since the previous replan.
+        let push_t = s.pushes.first().expect("the push").time_s;
+        let pushed = r
+            .plans
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| {
+                matches!(p.outcome, safegait::plan::Outcome::NotCapturable { .. })
+                    && *i > 0
+                    && r.plans[i - 1].start_s <= push_t
+                    && push_t <= p.start_s
+            })
+            .count();
+        assert!(pushed >= 1);
+        assert_eq!(s.not_capturable_pushed, pushed, "{:?}", s.replan_events);
+        assert_eq!(s.not_capturable_unpushed, s.not_capturable - pushed);
     }
 
     #[test]
@@ -380,7 +396,7 @@ mod walk {
         assert_eq!(e.field.as_deref(), Some("height[0].dz_m"));
         assert_eq!(e.line, Some(11));
         assert!(
-            e.message.contains("0.7600 m") && e.message.contains("[0.51, 0.71]"),
+            e.message.contains("0.76 m") && e.message.contains("[0.51, 0.71]"),
             "{e}"
         );
         // Stairs too high for both feet in double support (eq. 23): rise 0.12 > 0.1.

@@ -92,6 +92,12 @@ pub const HEIGHT_KP_RANGE_PER_S2: Interval = Interval::new(0.01, 1e5);
 /// See [`DCM_GAIN_RANGE_PER_S`].
 pub const HEIGHT_KD_RANGE_PER_S: Interval = Interval::new(0.01, 1e3);
 
+/// Narrowest CoM height window over both feet of a double support (m) that a step's rise
+/// may leave (`height range - |rise|`, eq. 23 on both feet): the planner tightens the
+/// vertical rows by 1e-6 m on each side, and a rise exactly at a limit equal to the height
+/// range left no plan (issue 20, item 5).
+pub const RISE_CLEARANCE_M: f64 = 1e-5;
+
 /// `v` inside `range` (finite), else an error about `field` that prints the value and the
 /// range with [`num`] and says what the value is (`what`).
 pub fn check_in_range(

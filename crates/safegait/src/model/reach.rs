@@ -4,7 +4,9 @@
 
 use std::fmt;
 
+use super::error::num;
 use super::footholds::Footholds;
+use super::limits::RISE_CLEARANCE_M;
 use super::robot::Robot;
 
 /// Which of a plan's two steps.
@@ -110,6 +112,23 @@ pub fn check_reach(robot: &Robot, f: &Footholds) -> Result<(), ReachError> {
                     l.y,
                     ly.min,
                     ly.max
+                ),
+            ));
+        }
+        // Eq. (23) on both feet of a double support leaves the CoM a height window of
+        // `height range - |rise|`, which the planner tightens by its margins on both sides:
+        // a rise within `RISE_CLEARANCE_M` of the height range leaves no plan, and is refused
+        // here, by name, rather than by the QP with a list of conflicting rows.
+        let window = robot.height_m.width() - l.z.abs();
+        if l.z.abs() <= robot.max_step_rise_m + 1e-12 && window < RISE_CLEARANCE_M {
+            return Err(fail(
+                ReachLimit::Rise,
+                format!(
+                    "step from `{from}` to `{to}` rises {} m, at the robot's limit of {} m: the CoM height window over both feet in double support (eq. 23) would be {} m wide, less than the {} m a plan needs",
+                    num(l.z.abs()),
+                    num(robot.max_step_rise_m),
+                    num(window.max(0.0)),
+                    num(RISE_CLEARANCE_M)
                 ),
             ));
         }

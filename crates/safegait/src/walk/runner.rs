@@ -254,6 +254,12 @@ pub struct WalkSummary {
     pub cop_saturation_max_m: f64,
     /// Cycles planned from a state that was not capturable as modelled.
     pub not_capturable: usize,
+    /// Of those, the cycles with a push since the previous replan (the push left a state the
+    /// plans could not foresee).
+    pub not_capturable_pushed: usize,
+    /// Of those, the cycles without a push since the previous replan: with plans that chain
+    /// (docs/method.md section 13, recursive feasibility) there are none.
+    pub not_capturable_unpushed: usize,
     /// Cycles whose planning failed or was not capturable.
     pub replan_events: Vec<ReplanEvent>,
     /// Pushes applied.
@@ -744,6 +750,27 @@ impl<'a> Walker<'a> {
                 }
             })
             .collect();
+        // A replan is "pushed" when a push was applied since the previous replan.
+        let pushed = |i: usize| {
+            let p = &self.plans[i];
+            let since = match i.checked_sub(1) {
+                Some(j) => self.plans[j].start_s,
+                None => f64::NEG_INFINITY,
+            };
+            self.applied
+                .iter()
+                .any(|a| a.time_s >= since - 1e-9 && a.time_s <= p.start_s + 1e-9)
+        };
+        let (mut nc_pushed, mut nc_unpushed) = (0, 0);
+        for (i, p) in self.plans.iter().enumerate() {
+            if matches!(p.outcome, Outcome::NotCapturable { .. }) {
+                if pushed(i) {
+                    nc_pushed += 1;
+                } else {
+                    nc_unpushed += 1;
+                }
+            }
+        }
         let summary = WalkSummary {
             scenario: sc.name.clone(),
             robot: sc.robot.name.clone(),
@@ -774,11 +801,9 @@ impl<'a> Walker<'a> {
             com_tracking_error_max_m: self.metrics.tracking,
             dcm_outside_plan_bounds_max_m: self.metrics.dcm_outside,
             cop_saturation_max_m: self.metrics.saturation,
-            not_capturable: self
-                .plans
-                .iter()
-                .filter(|p| matches!(p.outcome, Outcome::NotCapturable { .. }))
-                .count(),
+            not_capturable: nc_pushed + nc_unpushed,
+            not_capturable_pushed: nc_pushed,
+            not_capturable_unpushed: nc_unpushed,
             replan_events: self.events.clone(),
             pushes: self.applied.clone(),
             brake_time_s: sc.brake_time_s,
