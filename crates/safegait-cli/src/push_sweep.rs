@@ -22,6 +22,12 @@ pub struct PushSweepArgs {
     /// support of its middle cycle. The scenario's own pushes are not applied.
     #[arg(long, value_name = "S")]
     pub time: Option<f64>,
+    /// Also sweep the push time over the whole cycle that holds `--time`: N push times
+    /// evenly spaced from the cycle's start (mid double support), each with every direction
+    /// and both loops; reports every phase and the minimum over phases (keys `phases`,
+    /// `minimum_over_phases`). 20 or more resolve a cycle to 5 %.
+    #[arg(long, value_name = "N")]
+    pub times: Option<usize>,
     /// Directions, comma-separated (forward, backward, left, right).
     #[arg(
         long,
@@ -102,6 +108,14 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             format!("must exceed the tolerance, got {}", args.max_impulse),
         ));
     }
+    if let Some(n) = args.times
+        && !(1..=200).contains(&n)
+    {
+        return Err(bad(
+            "--times",
+            format!("the number of push times per cycle must lie in 1..=200, got {n}"),
+        ));
+    }
     let settings = SweepSettings {
         time_s: time,
         // 0.1 m/s for this mass, so the first bracket is in the right range for any robot.
@@ -158,7 +172,19 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             }),
         );
     }
-    let report = json!({
+    let phases = match args.times {
+        Some(n) => Some(sweep_phases(
+            &scenario,
+            &bank,
+            &directions,
+            &settings,
+            time,
+            n,
+            mass,
+        )?),
+        None => None,
+    };
+    let mut report = json!({
         "scenario": scenario.name,
         "robot": scenario.robot.name,
         "mass_kg": mass,
@@ -168,6 +194,10 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         "criterion": "survived = did not fall and stopped on one foot",
         "directions": serde_json::Value::Object(dirs),
     });
+    if let (Some((per_phase, minimum)), Some(obj)) = (&phases, report.as_object_mut()) {
+        obj.insert("phases".into(), per_phase.clone());
+        obj.insert("minimum_over_phases".into(), minimum.clone());
+    }
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -199,6 +229,23 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             );
         }
     }
+    if let (Some((_, minimum)), false) = (&phases, args.json) {
+        outln!(
+            "minimum over {} push times in the cycle:",
+            args.times.unwrap_or(0)
+        );
+        for &d in &directions {
+            let m = &minimum[d.name().as_str()];
+            outln!(
+                "{:<10}  {:>6.2} N s (t = {:.3} s)  {:>6.2} N s (t = {:.3} s)",
+                d.name(),
+                m["closed_loop_Ns"].as_f64().unwrap_or(f64::NAN),
+                m["closed_loop_time_s"].as_f64().unwrap_or(f64::NAN),
+                m["open_loop_Ns"].as_f64().unwrap_or(f64::NAN),
+                m["open_loop_time_s"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+    }
     if let Some(dir) = &args.out {
         write_out(
             dir,
@@ -212,6 +259,100 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         )?;
     }
     Ok(0)
+}
+
+/// `--times N`: the thresholds at `n` push times evenly spaced over the cycle that holds
+/// `time` (from its start, mid double support), every direction and both loops; returns the
+/// phases (`[{time_s, directions: {d: {closed_loop_Ns, open_loop_Ns}}}]`) and, per direction
+/// and loop, the minimum over them with its push time, and whether the closed loop survived
+/// at least the open loop's push at every time.
+fn sweep_phases(
+    scenario: &Scenario,
+    bank: &GeneratorSet,
+    directions: &[PushDirection],
+    settings: &SweepSettings,
+    time: f64,
+    n: usize,
+    mass: f64,
+) -> anyhow::Result<(serde_json::Value, serde_json::Value)> {
+    let starts = scenario.cycle_starts();
+    let k = starts.iter().rposition(|&s| s <= time + 1e-9).unwrap_or(0);
+    let (t0, tt) = (starts[k], scenario.footholds[k + 2].timing.step_time_s);
+    let modes = [Mode::ClosedLoop, Mode::OpenLoop];
+    let bar = crate::progress::Bar::new("push times", n * directions.len() * modes.len());
+    let mut phases = Vec::with_capacity(n);
+    // (direction, mode) -> (minimum N s, its time)
+    let mut minimum: Vec<(PushDirection, Mode, f64, f64)> = Vec::new();
+    let mut closed_at_least_open = true;
+    for i in 0..n {
+        // Whole milliseconds: the simulation applies a push at the first tick at or after it.
+        let t = ((t0 + tt * i as f64 / n as f64) * 1e3).round() / 1e3;
+        let at = SweepSettings {
+            time_s: t,
+            ..settings.clone()
+        };
+        let mut dirs = serde_json::Map::new();
+        for (a, &d) in directions.iter().enumerate() {
+            let mut ns = [0.0; 2];
+            for (b, &mode) in modes.iter().enumerate() {
+                bar.label(&format!("t = {t:.3} s, {} push, {}", d.name(), mode.name()));
+                let r = sweep_direction(scenario, bank, mode, d, &at, &mut |_| {})?;
+                ns[b] = r.largest_survived_ns;
+                bar.set(
+                    (i * directions.len() + a) * modes.len() + b + 1,
+                    n * directions.len() * modes.len(),
+                );
+                match minimum.iter_mut().find(|m| m.0 == d && m.1 == mode) {
+                    Some(m) if ns[b] < m.2 => {
+                        m.2 = ns[b];
+                        m.3 = t;
+                    }
+                    Some(_) => {}
+                    None => minimum.push((d, mode, ns[b], t)),
+                }
+            }
+            // Within the bisection bracket, the closed loop is not worse.
+            closed_at_least_open &= ns[0] + settings.tolerance_ns >= ns[1];
+            dirs.insert(
+                d.name(),
+                json!({"closed_loop_Ns": ns[0], "open_loop_Ns": ns[1]}),
+            );
+        }
+        phases.push(json!({"time_s": t, "directions": serde_json::Value::Object(dirs)}));
+    }
+    drop(bar);
+    let mut min = serde_json::Map::new();
+    for &d in directions {
+        let get = |m: Mode| {
+            minimum
+                .iter()
+                .find(|x| x.0 == d && x.1 == m)
+                .map(|x| (x.2, x.3))
+                .unwrap_or((f64::NAN, f64::NAN))
+        };
+        let (c, o) = (get(Mode::ClosedLoop), get(Mode::OpenLoop));
+        min.insert(
+            d.name(),
+            json!({
+                "closed_loop_Ns": c.0,
+                "closed_loop_mps": c.0 / mass,
+                "closed_loop_time_s": c.1,
+                "open_loop_Ns": o.0,
+                "open_loop_mps": o.0 / mass,
+                "open_loop_time_s": o.1,
+            }),
+        );
+    }
+    min.insert(
+        "closed_loop_at_least_open_loop_at_every_time".into(),
+        json!(closed_at_least_open),
+    );
+    min.insert("cycle".into(), json!(k));
+    min.insert("times".into(), json!(n));
+    Ok((
+        serde_json::Value::Array(phases),
+        serde_json::Value::Object(min),
+    ))
 }
 
 /// The files of `push-sweep --out`.

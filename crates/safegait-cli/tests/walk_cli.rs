@@ -280,6 +280,48 @@ fn push_sweep_reports_closed_and_open_loop_per_direction() {
             assert!(trials.iter().any(|t| t["survived"] == false));
         }
     }
+    // --times: the push time swept over the cycle that holds 4.4 s, and the minimum over
+    // the phases.
+    let out = safegait(&[
+        "push-sweep",
+        "coman-push",
+        "--json",
+        "--directions",
+        "left",
+        "--tolerance",
+        "4",
+        "--times",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    let phases = v["phases"].as_array().expect("phases");
+    assert_eq!(phases.len(), 3);
+    let times: Vec<f64> = phases
+        .iter()
+        .map(|p| p["time_s"].as_f64().expect("t"))
+        .collect();
+    // COMAN's cycles last 0.8 s: three times 0.8 / 3 s apart, the cycle holding 4.4 s.
+    assert!(times[0] <= 4.4 && 4.4 < times[0] + 0.8, "{times:?}");
+    for w in times.windows(2) {
+        assert!((w[1] - w[0] - 0.8 / 3.0).abs() <= 1e-3, "{times:?}");
+    }
+    let min = &v["minimum_over_phases"]["left"];
+    for mode in ["closed_loop", "open_loop"] {
+        let all: Vec<f64> = phases
+            .iter()
+            .map(|p| {
+                p["directions"]["left"][format!("{mode}_Ns")]
+                    .as_f64()
+                    .expect("N s")
+            })
+            .collect();
+        let lowest = all.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(min[format!("{mode}_Ns")].as_f64(), Some(lowest), "{mode}");
+    }
+    let out = safegait(&["push-sweep", "coman-push", "--times", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--times"), "{}", stderr(&out));
     let out = safegait(&["push-sweep", "coman-push", "--directions", "up"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--directions"), "{}", stderr(&out));

@@ -364,6 +364,40 @@ mod walk {
         assert_eq!(s.not_capturable_unpushed, s.not_capturable - pushed);
     }
 
+    /// Issue 20, item 3: stairs with a 24 N s push to the right at 2.0 s fell in closed loop
+    /// and not in open loop. The replan from the measured state is not capturable; the walk
+    /// now keeps the current plan, with which the robot does not fall.
+    #[test]
+    fn closed_loop_is_not_worse_than_keeping_the_plan() {
+        let sc = with_push(
+            "stairs",
+            "[[push]]\ntime_s = 2.0\nimpulse_Ns = 24.0\ndirection = \"right\"\n",
+        );
+        let open = walk(&sc, Mode::OpenLoop, false).expect("walk");
+        assert!(!open.summary.fell && open.summary.stopped);
+        let closed = walk(&sc, Mode::ClosedLoop, false).expect("walk");
+        let s = &closed.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.replan_events);
+        assert!(
+            s.replan_events.iter().any(|e| e.kind == "kept_plan"),
+            "{:?}",
+            s.replan_events
+        );
+        // The kept plan starts where the current plan was at T, not at the measured state.
+        let kept = closed
+            .plans
+            .iter()
+            .find(|p| (p.start_s - 2.1).abs() < 1e-9)
+            .expect("the replan at 2.1 s");
+        let before = closed
+            .plans
+            .iter()
+            .find(|p| (p.start_s - 1.4).abs() < 1e-9)
+            .expect("the plan at 1.4 s");
+        let (a, b) = (before.eval(before.step_time_s), kept.eval(0.0));
+        assert!((0..6).all(|i| (a[i] - b[i]).abs() <= 1e-3));
+    }
+
     #[test]
     fn walks_are_reproducible() {
         let sc = builtin("coman-brake");

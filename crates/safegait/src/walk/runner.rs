@@ -91,7 +91,9 @@ pub struct ReplanEvent {
     pub cycle: usize,
     /// Walk time (s).
     pub time_s: f64,
-    /// `not_capturable` (closest safe plan executed) or `failed` (previous plan continued).
+    /// `not_capturable` (closest safe plan executed), `kept_plan` (the current plan continued
+    /// instead, because the robot falls with the closest safe plan) or `failed` (previous
+    /// plan continued).
     pub kind: String,
     /// The planner's message.
     pub message: String,
@@ -481,7 +483,24 @@ impl<'a> Walker<'a> {
             self.tick,
             final_plan,
         ) {
-            Ok(p) => self.accept(p),
+            Ok(p) => {
+                let (p, kept) = if self.mode == Mode::ClosedLoop
+                    && matches!(p.outcome, Outcome::NotCapturable { .. })
+                {
+                    self.no_worse_than_keeping_the_plan(p, k, t, final_plan)
+                } else {
+                    (p, false)
+                };
+                self.accept(p);
+                if kept {
+                    self.events.push(ReplanEvent {
+                        cycle: k,
+                        time_s: t,
+                        kind: "kept_plan".into(),
+                        message: "the current plan is continued (from its state at T): with the closest safe plan from the measured state the robot falls within the step (simulated with the same controller)".into(),
+                    });
+                }
+            }
             Err(f) => {
                 self.events.push(ReplanEvent {
                     cycle: k,
@@ -497,6 +516,81 @@ impl<'a> Walker<'a> {
                 }
             }
         }
+    }
+
+    /// A replan from the measured state must never be worse than keeping the plan, which is
+    /// what the open loop does (issue 20, item 3). When the plan from the measured state is
+    /// not capturable (the closest safe plan `from_state`), the plan that continues the
+    /// current one (from its state at `T`) is made too, and both are simulated from the
+    /// measured state with the same controller, without the pushes still to come, to the end
+    /// of the walk (later replans from each plan's state at `T`). The closest safe plan is kept
+    /// unless the robot falls with it and not with the continued plan; the continued plan is
+    /// then executed from the measured state, reported as not capturable with the gap at its
+    /// start.
+    fn no_worse_than_keeping_the_plan(
+        &self,
+        from_state: CyclePlan,
+        k: usize,
+        t: f64,
+        final_plan: bool,
+    ) -> (CyclePlan, bool) {
+        let Some(active) = self.plans.last() else {
+            return (from_state, false);
+        };
+        let Some(measured) = from_state.requested_state else {
+            return (from_state, false);
+        };
+        let Ok(mut kept) = plan_cycle(
+            self.generators,
+            &self.scenario.robot,
+            &self.scenario.formulation.constraints,
+            &self.scenario.footholds,
+            k,
+            Some(active.eval(active.step_time_s)),
+            t,
+            self.tick,
+            final_plan,
+        ) else {
+            return (from_state, false);
+        };
+        // The rest of the walk with each candidate, replanning from each plan's state at T
+        // (the open loop, so no look-ahead inside the look-ahead), without the pushes to come.
+        let falls = |plan: &CyclePlan| {
+            let mut w = Walker {
+                scenario: self.scenario,
+                generators: self.generators,
+                mode: Mode::OpenLoop,
+                vhip: self.vhip,
+                state: self.state,
+                last_input: self.last_input,
+                tick: self.tick,
+                plans: vec![plan.clone()],
+                events: Vec::new(),
+                pushes: Vec::new(),
+                next_push: 0,
+                applied: Vec::new(),
+                record: false,
+                samples: Vec::new(),
+                metrics: Metrics::default(),
+                end: None,
+            };
+            while w.step() {}
+            matches!(w.end, Some((_, End::Fell(_))))
+        };
+        if !falls(&from_state) || falls(&kept) {
+            return (from_state, false);
+        }
+        let e0 = kept.eval(0.0);
+        let gap = (0..3)
+            .map(|i| (e0[i] - measured[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        kept.outcome = Outcome::NotCapturable {
+            error_m: gap,
+            binding: Vec::new(),
+        };
+        kept.requested_state = Some(measured);
+        (kept, true)
     }
 
     /// Advance one tick. Returns false once the walk has ended.
