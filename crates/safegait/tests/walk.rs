@@ -398,6 +398,31 @@ mod walk {
         assert!((0..6).all(|i| (a[i] - b[i]).abs() <= 1e-3));
     }
 
+    /// Issue 20, item 4: a statically stable rest start either walks or is refused before
+    /// the simulation, naming the weight shift.
+    #[test]
+    fn a_rest_start_walks_or_is_refused_with_the_reason() {
+        let rest = |ws: f64| {
+            parse(&format!(
+                "[start]\nstate = \"rest\"\nweight_shift_m = {ws}\n[[steps]]\nkind = \"straight\"\ncount = 3\n"
+            ))
+            .expect("scenario")
+        };
+        for ws in [0.0, 0.05] {
+            let r = walk(&rest(ws), Mode::ClosedLoop, false).expect("walk");
+            assert!(!r.summary.fell && r.summary.stopped, "{ws}");
+        }
+        for ws in [-0.02, -0.05] {
+            match walk(&rest(ws), Mode::ClosedLoop, false) {
+                Err(safegait::walk::WalkError::Input(e)) => {
+                    assert_eq!(e.field.as_deref(), Some("start.weight_shift_m"), "{e}");
+                }
+                Err(e) => panic!("{ws}: {e}"),
+                Ok(r) => panic!("{ws}: walked, fell = {}", r.summary.fell),
+            }
+        }
+    }
+
     #[test]
     fn walks_are_reproducible() {
         let sc = builtin("coman-brake");

@@ -366,6 +366,24 @@ impl<'a> Walker<'a> {
             final_plan,
         )
         .map_err(|f| WalkError::FirstPlan(f.error))?;
+        // A rest start the first plan cannot start from would begin with a jump of the
+        // reference (and, far enough toward the swing foot, a fall): refused before anything
+        // is simulated, with the reason (issue 20, item 4).
+        if let (StartState::Rest { weight_shift_m }, Outcome::NotCapturable { error_m, .. }) =
+            (scenario.start, &first.outcome)
+        {
+            return Err(WalkError::Input(
+                InputError::field(
+                    "start.weight_shift_m",
+                    format!(
+                        "the CoM at rest {} m from the midpoint toward the support foot is not capturable as modelled: no plan starts from it, the closest safe plan starts {} m away (the DCM and CoP rows of the first double support, eqs. 19, 26); shift the weight toward the support foot",
+                        crate::model::num(weight_shift_m),
+                        crate::model::num(*error_m)
+                    ),
+                )
+                .in_file(&scenario.path),
+            ));
+        }
         let e0 = initial.unwrap_or_else(|| first.eval(0.0));
         let state = VhipState {
             c: Vector3::new(e0[0], e0[1], e0[2]),
