@@ -23,8 +23,20 @@ static SKILL: LazyLock<Arc<Skill>> =
 /// tolerances are about 1e-11; rows within 1e-8 of their bound are at it.
 const ACTIVE_TOL: f64 = 1e-8;
 
+/// The settings both paths use. The straightforward path solves the problem of the rows and
+/// the desired points once; the fast path's second solve with the start as equalities, when
+/// a plan misses its state (`exact_start_m`, docs/method.md section 13), is not part of it,
+/// so it is off here.
+fn settings() -> PlannerSettings {
+    PlannerSettings {
+        exact_start_m: f64::INFINITY,
+        exact_start_mps: f64::INFINITY,
+        ..PlannerSettings::default()
+    }
+}
+
 fn check(request: &PlanRequest, z_fast: &[f64], solver: Solver) -> Result<f64, String> {
-    let settings = PlannerSettings::default();
+    let settings = settings();
     let reference = straightforward::solve(&SKILL, request, &settings, solver, ACTIVE_TOL)
         .map_err(|e| format!("straightforward path failed: {e}"))?;
     let active_fast =
@@ -50,7 +62,7 @@ fn check(request: &PlanRequest, z_fast: &[f64], solver: Solver) -> Result<f64, S
 fn warm_replans_match_the_straightforward_path() {
     for task in [Task::Task1, Task::Task2] {
         let requests = replan_requests(&ROBOT, &SKILL, task, 12, 7);
-        let mut planner = SKILL.planner();
+        let mut planner = safegait::plan::Planner::new(SKILL.clone(), settings());
         for (i, req) in requests.iter().enumerate() {
             let plan = planner.plan(req).expect("replan");
             if let Err(e) = check(req, plan.coefficients(), Solver::ActiveSet) {
