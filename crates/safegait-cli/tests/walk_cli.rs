@@ -48,9 +48,14 @@ fn walk_without_a_scenario_runs_stairs_and_prints_the_issue_keys() {
         "steps",
         "plans",
         "plan_ms",
+        "not_capturable",
+        "not_capturable_pushed",
+        "not_capturable_unpushed",
     ] {
         assert!(v.get(key).is_some(), "missing key {key}");
     }
+    // An unpushed walk replans from capturable states only (plans chain, issue 20).
+    assert_eq!(v["not_capturable_unpushed"], 0);
     assert_eq!(v["fell"], false);
     assert_eq!(v["stopped"], true);
     assert!(v["final_speed_mps"].as_f64().is_some_and(|s| s < 1e-3));
@@ -154,7 +159,42 @@ const BASE: &str = "robot = \"walker2\"\nmass_kg = 60.0\n\n[[steps]]\nkind = \"s
 /// and no output directory.
 #[test]
 fn bad_scenarios_are_refused_before_any_simulation() {
-    let cases: [(&str, String, &str); 4] = [
+    let cases: [(&str, String, &str); 11] = [
+        (
+            "count",
+            "[[steps]]\nkind = \"straight\"\ncount = 1000000000\n".to_string(),
+            "field `steps[0].count`",
+        ),
+        (
+            "capture",
+            format!("{BASE}\n[simulation]\ncapture_steps = 0\n"),
+            "field `simulation.capture_steps`",
+        ),
+        (
+            "hold",
+            format!("{BASE}\n[simulation]\nmax_hold_s = 1e7\n"),
+            "field `simulation.max_hold_s`",
+        ),
+        (
+            "components",
+            format!("{BASE}\n[skill]\ncomponents = 5000\n"),
+            "field `skill.components`",
+        ),
+        (
+            "ratio",
+            format!("{BASE}double_support_ratio = 0.01\n"),
+            "field `steps[0].double_support_ratio`",
+        ),
+        (
+            "timing",
+            format!("{BASE}\n[timing]\nstep_time_s = 10\n"),
+            "field `timing.step_time_s`",
+        ),
+        (
+            "position",
+            format!("{BASE}\n[start]\nposition_m = [0.25, -0.1, 0.07, \"yaw\"]\n"),
+            "field `start.position_m`",
+        ),
         (
             "reach",
             format!("{BASE}\n[[steps]]\nkind = \"straight\"\ncount = 2\nlength_m = 0.5\n"),
@@ -264,6 +304,48 @@ fn push_sweep_reports_closed_and_open_loop_per_direction() {
     let out = safegait(&["push-sweep", "coman-push", "--generator", "mpc"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--generator"), "{}", stderr(&out));
+    // --times: the push time swept over the cycle that holds 4.4 s, and the minimum over
+    // the phases.
+    let out = safegait(&[
+        "push-sweep",
+        "coman-push",
+        "--json",
+        "--directions",
+        "left",
+        "--tolerance",
+        "4",
+        "--times",
+        "3",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    let phases = v["phases"].as_array().expect("phases");
+    assert_eq!(phases.len(), 3);
+    let times: Vec<f64> = phases
+        .iter()
+        .map(|p| p["time_s"].as_f64().expect("t"))
+        .collect();
+    // COMAN's cycles last 0.8 s: three times 0.8 / 3 s apart, the cycle holding 4.4 s.
+    assert!(times[0] <= 4.4 && 4.4 < times[0] + 0.8, "{times:?}");
+    for w in times.windows(2) {
+        assert!((w[1] - w[0] - 0.8 / 3.0).abs() <= 1e-3, "{times:?}");
+    }
+    let min = &v["minimum_over_phases"]["left"];
+    for mode in ["closed_loop", "open_loop"] {
+        let all: Vec<f64> = phases
+            .iter()
+            .map(|p| {
+                p["directions"]["left"][format!("{mode}_Ns")]
+                    .as_f64()
+                    .expect("N s")
+            })
+            .collect();
+        let lowest = all.iter().copied().fold(f64::INFINITY, f64::min);
+        assert_eq!(min[format!("{mode}_Ns")].as_f64(), Some(lowest), "{mode}");
+    }
+    let out = safegait(&["push-sweep", "coman-push", "--times", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--times"), "{}", stderr(&out));
     let out = safegait(&["push-sweep", "coman-push", "--directions", "up"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--directions"), "{}", stderr(&out));

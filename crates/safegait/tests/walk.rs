@@ -83,6 +83,29 @@ mod walk {
         (sc, r)
     }
 
+    /// Issue 20, item 1: a time-scaled demonstration set is a set of its own, so Walker2
+    /// walks at every step time in range, per step (the docs' timing example) or for the
+    /// whole walk.
+    #[test]
+    fn walker2_walks_at_every_step_time() {
+        let docs_example = "robot = \"walker2\"\n[[steps]]\nkind = \"straight\"\ncount = 2\nstep_time_s = 0.8\ndouble_support_ratio = 0.25\n[[steps]]\nkind = \"straight\"\ncount = 2\n";
+        let sc = parse(docs_example).expect("the docs' timing example");
+        assert_eq!(sc.timings().len(), 2);
+        let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+        assert_safe_stop("docs' timing example", &r);
+        for t in [0.5, 0.6, 0.8, 1.0] {
+            let text = format!(
+                "robot = \"walker2\"\n[timing]\nstep_time_s = {t}\n[[steps]]\nkind = \"straight\"\ncount = 3\n"
+            );
+            let sc = parse(&text).expect("scenario");
+            let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
+            assert_safe_stop(&format!("walker2 at T = {t} s"), &r);
+            // The plans have the requested timing: the last one lasts 2T.
+            let last = r.plans.last().expect("plans");
+            assert!((last.step_time_s - t).abs() < 1e-12, "T = {t}");
+        }
+    }
+
     #[test]
     fn stone_stops_on_the_stone() {
         let (sc, r) = run_builtin("stone");
@@ -323,6 +346,81 @@ mod walk {
             s.replan_events
         );
         assert!(s.replan_events.iter().all(|e| e.kind != "failed"));
+        // Counted as pushed: the push (3.15 s) came since the previous replan.
+        let push_t = s.pushes.first().expect("the push").time_s;
+        let pushed = r
+            .plans
+            .iter()
+            .enumerate()
+            .filter(|(i, p)| {
+                matches!(p.outcome, safegait::plan::Outcome::NotCapturable { .. })
+                    && *i > 0
+                    && r.plans[i - 1].start_s <= push_t
+                    && push_t <= p.start_s
+            })
+            .count();
+        assert!(pushed >= 1);
+        assert_eq!(s.not_capturable_pushed, pushed, "{:?}", s.replan_events);
+        assert_eq!(s.not_capturable_unpushed, s.not_capturable - pushed);
+    }
+
+    /// Issue 20, item 3: stairs with a 24 N s push to the right at 2.0 s fell in closed loop
+    /// and not in open loop. The replan from the measured state is not capturable; the walk
+    /// now keeps the current plan, with which the robot does not fall.
+    #[test]
+    fn closed_loop_is_not_worse_than_keeping_the_plan() {
+        let sc = with_push(
+            "stairs",
+            "[[push]]\ntime_s = 2.0\nimpulse_Ns = 24.0\ndirection = \"right\"\n",
+        );
+        let open = walk(&sc, Mode::OpenLoop, false).expect("walk");
+        assert!(!open.summary.fell && open.summary.stopped);
+        let closed = walk(&sc, Mode::ClosedLoop, false).expect("walk");
+        let s = &closed.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.replan_events);
+        assert!(
+            s.replan_events.iter().any(|e| e.kind == "kept_plan"),
+            "{:?}",
+            s.replan_events
+        );
+        // The kept plan starts where the current plan was at T, not at the measured state.
+        let kept = closed
+            .plans
+            .iter()
+            .find(|p| (p.start_s - 2.1).abs() < 1e-9)
+            .expect("the replan at 2.1 s");
+        let before = closed
+            .plans
+            .iter()
+            .find(|p| (p.start_s - 1.4).abs() < 1e-9)
+            .expect("the plan at 1.4 s");
+        let (a, b) = (before.eval(before.step_time_s), kept.eval(0.0));
+        assert!((0..6).all(|i| (a[i] - b[i]).abs() <= 1e-3));
+    }
+
+    /// Issue 20, item 4: a statically stable rest start either walks or is refused before
+    /// the simulation, naming the weight shift.
+    #[test]
+    fn a_rest_start_walks_or_is_refused_with_the_reason() {
+        let rest = |ws: f64| {
+            parse(&format!(
+                "[start]\nstate = \"rest\"\nweight_shift_m = {ws}\n[[steps]]\nkind = \"straight\"\ncount = 3\n"
+            ))
+            .expect("scenario")
+        };
+        for ws in [0.0, 0.05] {
+            let r = walk(&rest(ws), Mode::ClosedLoop, false).expect("walk");
+            assert!(!r.summary.fell && r.summary.stopped, "{ws}");
+        }
+        for ws in [-0.02, -0.05] {
+            match walk(&rest(ws), Mode::ClosedLoop, false) {
+                Err(safegait::walk::WalkError::Input(e)) => {
+                    assert_eq!(e.field.as_deref(), Some("start.weight_shift_m"), "{e}");
+                }
+                Err(e) => panic!("{ws}: {e}"),
+                Ok(r) => panic!("{ws}: walked, fell = {}", r.summary.fell),
+            }
+        }
     }
 
     #[test]
@@ -357,7 +455,7 @@ mod walk {
         assert_eq!(e.field.as_deref(), Some("height[0].dz_m"));
         assert_eq!(e.line, Some(11));
         assert!(
-            e.message.contains("0.7600 m") && e.message.contains("[0.51, 0.71]"),
+            e.message.contains("0.76 m") && e.message.contains("[0.51, 0.71]"),
             "{e}"
         );
         // Stairs too high for both feet in double support (eq. 23): rise 0.12 > 0.1.

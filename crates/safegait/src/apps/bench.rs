@@ -167,6 +167,7 @@ pub fn turning_requests(robot: &Robot, skill: &Skill, count: usize, seed: u64) -
                 e
             }),
             com_heights_m: r.com_heights_m,
+            next_step: r.next_step,
         })
         .collect()
 }
@@ -201,6 +202,7 @@ fn requests_around(
                 footholds: f,
                 initial_state,
                 com_heights_m: None,
+                next_step: None,
             }
         })
         .collect()

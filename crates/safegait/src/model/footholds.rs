@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::model::InputError;
+use crate::model::limits::{COORDINATE_RANGE_M, check_in_range};
 use crate::model::robot::{Robot, Side};
 use crate::model::toml_util::{locate, parse_toml, read_text};
 
@@ -173,6 +174,10 @@ impl Footholds {
                     0,
                     key,
                 )));
+            }
+            for x in v.position {
+                check_in_range(key, x, COORDINATE_RANGE_M, "m", "a coordinate")
+                    .map_err(|e| label(locate(e, text, "", 0, key)))?;
             }
         }
         Ok(Footholds {

@@ -9,12 +9,14 @@
 //! - [`reach`]: whether both steps of a plan are within the robot's reach;
 //! - [`vhip`]: the variable-height inverted pendulum's omega, DCM and CoP (eqs. 7-9);
 //! - [`error`]: located input errors (file, line, field);
+//! - [`limits`]: the documented range of every number an input file gives;
 //! - [`toml_util`]: TOML parsing with located errors, shared by every loader.
 //!
 //! Nothing here imports from a layer above (see `docs/architecture.md`).
 
 pub mod error;
 pub mod footholds;
+pub mod limits;
 pub mod reach;
 pub mod request;
 pub mod robot;
@@ -23,9 +25,9 @@ pub mod state;
 pub mod toml_util;
 pub mod vhip;
 
-pub use error::InputError;
+pub use error::{InputError, num};
 pub use footholds::{Footholds, Task, yaw_difference};
 pub use reach::{ReachError, ReachLimit, StepOnto, check_reach};
 pub use request::{PlanRequest, RequestError, ValidRequest};
-pub use robot::{Interval, Robot, Side, TurnLimits};
+pub use robot::{Interval, Robot, Side, StepTiming, TurnLimits};
 pub use state::Eta;

@@ -21,7 +21,7 @@ use crate::sim::vhip::{Vhip, VhipInput, VhipState};
 use super::footsteps::Foothold;
 use super::generators::GeneratorSet;
 use super::horizon::{CyclePlan, plan_cycle};
-use super::scenario::{Scenario, TICK_S};
+use super::scenario::{Scenario, StartState, TICK_S};
 use super::step_adjust::{
     Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_in_step,
 };
@@ -52,17 +52,39 @@ impl Mode {
 #[derive(Debug, thiserror::Error)]
 pub enum WalkError {
     /// The scenario or a request is invalid.
-    #[error("{0}")]
+    #[error(transparent)]
     Input(#[from] InputError),
     /// Learning a skill failed.
     #[error("learning the skill: {0}")]
-    Learn(#[from] crate::learn::LearnError),
+    Learn(crate::learn::LearnError),
     /// Building another generator failed.
     #[error("{0}")]
     Generator(String),
     /// The walk cannot start: its first plan failed.
     #[error("the first plan of the walk (cycle 0) failed: {0}")]
-    FirstPlan(#[source] GeneratorError),
+    FirstPlan(GeneratorError),
+}
+
+// The messages hold their causes' messages: no `source`, so that a report of the whole chain
+// (`anyhow`'s `{:#}`) says each once. A learning error about an input is the input error.
+impl From<crate::learn::LearnError> for WalkError {
+    fn from(e: crate::learn::LearnError) -> Self {
+        match e {
+            crate::learn::LearnError::Input(e) => WalkError::Input(e),
+            other => WalkError::Learn(other),
+        }
+    }
+}
+
+impl WalkError {
+    /// True if the error is a plan that failed its safety verification
+    /// ([`crate::plan::PlanError::Unsafe`]; the CLI's exit code 3).
+    pub fn is_unsafe_plan(&self) -> bool {
+        matches!(
+            self,
+            WalkError::FirstPlan(GeneratorError::Plan(crate::plan::PlanError::Unsafe { .. }))
+        )
+    }
 }
 
 /// A cycle whose planning failed; the robot then executes the previous plan to its end
@@ -73,7 +95,9 @@ pub struct ReplanEvent {
     pub cycle: usize,
     /// Walk time (s).
     pub time_s: f64,
-    /// `not_capturable` (closest safe plan executed) or `failed` (previous plan continued).
+    /// `not_capturable` (closest safe plan executed), `kept_plan` (the current plan continued
+    /// instead, because the robot falls with the closest safe plan) or `failed` (previous
+    /// plan continued).
     pub kind: String,
     /// The planner's message.
     pub message: String,
@@ -236,6 +260,12 @@ pub struct WalkSummary {
     pub cop_saturation_max_m: f64,
     /// Cycles planned from a state that was not capturable as modelled.
     pub not_capturable: usize,
+    /// Of those, the cycles with a push since the previous replan (the push left a state the
+    /// plans could not foresee).
+    pub not_capturable_pushed: usize,
+    /// Of those, the cycles without a push since the previous replan: with plans that chain
+    /// (docs/method.md section 13, recursive feasibility) there are none.
+    pub not_capturable_unpushed: usize,
     /// Cycles whose planning failed or was not capturable.
     pub replan_events: Vec<ReplanEvent>,
     /// Pushes applied.
@@ -332,6 +362,24 @@ impl<'a> Walker<'a> {
             final_plan,
         )
         .map_err(|f| WalkError::FirstPlan(f.error))?;
+        // A rest start the first plan cannot start from would begin with a jump of the
+        // reference (and, far enough toward the swing foot, a fall): refused before anything
+        // is simulated, with the reason (issue 20, item 4).
+        if let (StartState::Rest { weight_shift_m }, Outcome::NotCapturable { error_m, .. }) =
+            (scenario.start, &first.outcome)
+        {
+            return Err(WalkError::Input(
+                InputError::field(
+                    "start.weight_shift_m",
+                    format!(
+                        "the CoM at rest {} m from the midpoint toward the support foot is not capturable as modelled: no plan starts from it, the closest safe plan starts {} m away (the DCM and CoP rows of the first double support, eqs. 19, 26); shift the weight toward the support foot",
+                        crate::model::num(weight_shift_m),
+                        crate::model::num(*error_m)
+                    ),
+                )
+                .in_file(&scenario.path),
+            ));
+        }
         let e0 = initial.unwrap_or_else(|| first.eval(0.0));
         let state = VhipState {
             c: Vector3::new(e0[0], e0[1], e0[2]),
@@ -507,7 +555,24 @@ impl<'a> Walker<'a> {
             )
         };
         match planned {
-            Ok(p) => self.accept(p),
+            Ok(p) => {
+                let (p, kept) = if self.mode == Mode::ClosedLoop
+                    && matches!(p.outcome, Outcome::NotCapturable { .. })
+                {
+                    self.no_worse_than_keeping_the_plan(p, k, t, final_plan)
+                } else {
+                    (p, false)
+                };
+                self.accept(p);
+                if kept {
+                    self.events.push(ReplanEvent {
+                        cycle: k,
+                        time_s: t,
+                        kind: "kept_plan".into(),
+                        message: "the current plan is continued (from its state at T): with the closest safe plan from the measured state the robot falls within the step (simulated with the same controller)".into(),
+                    });
+                }
+            }
             Err(f) => {
                 self.events.push(ReplanEvent {
                     cycle: k,
@@ -523,6 +588,83 @@ impl<'a> Walker<'a> {
                 }
             }
         }
+    }
+
+    /// A replan from the measured state must never be worse than keeping the plan, which is
+    /// what the open loop does (issue 20, item 3). When the plan from the measured state is
+    /// not capturable (the closest safe plan `from_state`), the plan that continues the
+    /// current one (from its state at `T`) is made too, and both are simulated from the
+    /// measured state with the same controller, without the pushes still to come, to the end
+    /// of the walk (later replans from each plan's state at `T`). The closest safe plan is kept
+    /// unless the robot falls with it and not with the continued plan; the continued plan is
+    /// then executed from the measured state, reported as not capturable with the gap at its
+    /// start.
+    fn no_worse_than_keeping_the_plan(
+        &self,
+        from_state: CyclePlan,
+        k: usize,
+        t: f64,
+        final_plan: bool,
+    ) -> (CyclePlan, bool) {
+        let Some(active) = self.plans.last() else {
+            return (from_state, false);
+        };
+        let Some(measured) = from_state.requested_state else {
+            return (from_state, false);
+        };
+        let Ok(mut kept) = plan_cycle(
+            self.generators,
+            &self.scenario.robot,
+            &self.scenario.formulation.constraints,
+            &self.footholds,
+            k,
+            Some(active.eval(active.step_time_s)),
+            t,
+            self.tick,
+            final_plan,
+        ) else {
+            return (from_state, false);
+        };
+        // The rest of the walk with each candidate, replanning from each plan's state at T
+        // (the open loop, so no look-ahead inside the look-ahead), without the pushes to come.
+        let falls = |plan: &CyclePlan| {
+            let mut w = Walker {
+                scenario: self.scenario,
+                generators: self.generators,
+                mode: Mode::OpenLoop,
+                vhip: self.vhip,
+                state: self.state,
+                last_input: self.last_input,
+                tick: self.tick,
+                plans: vec![plan.clone()],
+                events: Vec::new(),
+                pushes: Vec::new(),
+                next_push: 0,
+                applied: Vec::new(),
+                record: false,
+                samples: Vec::new(),
+                metrics: Metrics::default(),
+                end: None,
+                footholds: self.footholds.clone(),
+                recovery: Recovery::default(),
+            };
+            while w.step() {}
+            matches!(w.end, Some((_, End::Fell(_))))
+        };
+        if !falls(&from_state) || falls(&kept) {
+            return (from_state, false);
+        }
+        let e0 = kept.eval(0.0);
+        let gap = (0..3)
+            .map(|i| (e0[i] - measured[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        kept.outcome = Outcome::NotCapturable {
+            error_m: gap,
+            binding: Vec::new(),
+        };
+        kept.requested_state = Some(measured);
+        (kept, true)
     }
 
     /// Advance one tick. Returns false once the walk has ended.
@@ -782,6 +924,27 @@ impl<'a> Walker<'a> {
                 }
             })
             .collect();
+        // A replan is "pushed" when a push was applied since the previous replan.
+        let pushed = |i: usize| {
+            let p = &self.plans[i];
+            let since = match i.checked_sub(1) {
+                Some(j) => self.plans[j].start_s,
+                None => f64::NEG_INFINITY,
+            };
+            self.applied
+                .iter()
+                .any(|a| a.time_s >= since - 1e-9 && a.time_s <= p.start_s + 1e-9)
+        };
+        let (mut nc_pushed, mut nc_unpushed) = (0, 0);
+        for (i, p) in self.plans.iter().enumerate() {
+            if matches!(p.outcome, Outcome::NotCapturable { .. }) {
+                if pushed(i) {
+                    nc_pushed += 1;
+                } else {
+                    nc_unpushed += 1;
+                }
+            }
+        }
         let summary = WalkSummary {
             scenario: sc.name.clone(),
             robot: sc.robot.name.clone(),
@@ -812,11 +975,9 @@ impl<'a> Walker<'a> {
             com_tracking_error_max_m: self.metrics.tracking,
             dcm_outside_plan_bounds_max_m: self.metrics.dcm_outside,
             cop_saturation_max_m: self.metrics.saturation,
-            not_capturable: self
-                .plans
-                .iter()
-                .filter(|p| matches!(p.outcome, Outcome::NotCapturable { .. }))
-                .count(),
+            not_capturable: nc_pushed + nc_unpushed,
+            not_capturable_pushed: nc_pushed,
+            not_capturable_unpushed: nc_unpushed,
             replan_events: self.events.clone(),
             pushes: self.applied.clone(),
             brake_time_s: sc.brake_time_s,

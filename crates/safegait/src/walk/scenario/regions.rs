@@ -7,7 +7,8 @@ use crate::model::robot::{Interval, Robot};
 
 use super::super::footsteps::Foothold;
 use super::super::step_adjust::{StepAdjustSettings, SteppingRegion};
-use super::file::{Loc, ScenarioFile, finite, finite_positive};
+use super::file::{Loc, ScenarioFile, ranged};
+use crate::model::limits::{COORDINATE_RANGE_M, DCM_BAND_RANGE_M, GRID_RANGE_M};
 
 /// Height difference below which a foothold stands on a region's surface (m).
 const ON_SURFACE_M: f64 = 1e-6;
@@ -28,8 +29,22 @@ pub(super) fn step_adjustment(
         let tn = "stepping_regions";
         let axis = |key: &str, v: [f64; 2]| -> Result<Interval, InputError> {
             let (lo, hi) = (
-                finite(loc, tn, Some(i), key, v[0])?,
-                finite(loc, tn, Some(i), key, v[1])?,
+                ranged(
+                    loc,
+                    (tn, Some(i), key),
+                    v[0],
+                    COORDINATE_RANGE_M,
+                    "m",
+                    "a coordinate",
+                )?,
+                ranged(
+                    loc,
+                    (tn, Some(i), key),
+                    v[1],
+                    COORDINATE_RANGE_M,
+                    "m",
+                    "a coordinate",
+                )?,
             );
             if lo >= hi {
                 return Err(loc.err(
@@ -44,7 +59,14 @@ pub(super) fn step_adjustment(
         regions.push(SteppingRegion {
             x_m: axis("x_m", r.x_m)?,
             y_m: axis("y_m", r.y_m)?,
-            z_m: finite(loc, tn, Some(i), "z_m", r.z_m)?,
+            z_m: ranged(
+                loc,
+                (tn, Some(i), "z_m"),
+                r.z_m,
+                COORDINATE_RANGE_M,
+                "m",
+                "a height",
+            )?,
         });
     }
     if !regions.is_empty() {
@@ -78,19 +100,25 @@ pub(super) fn step_adjustment(
     Ok(StepAdjustSettings {
         enabled: t.enabled.unwrap_or(d.enabled),
         dcm_band_m: match t.dcm_band_m {
-            Some(v) => finite_positive(loc, table, None, "dcm_band_m", v)?,
+            Some(v) => ranged(
+                loc,
+                (table, None, "dcm_band_m"),
+                v,
+                DCM_BAND_RANGE_M,
+                "m",
+                "the push detection band",
+            )?,
             None => d.dcm_band_m,
         },
         grid_m: match t.grid_m {
-            Some(v) if v.is_finite() && v >= 0.005 => v,
-            Some(v) => {
-                return Err(loc.err(
-                    table,
-                    None,
-                    "grid_m",
-                    format!("must be a number of at least 0.005 m, got {v}"),
-                ));
-            }
+            Some(v) => ranged(
+                loc,
+                (table, None, "grid_m"),
+                v,
+                GRID_RANGE_M,
+                "m",
+                "the candidate grid spacing",
+            )?,
             None => d.grid_m,
         },
         regions,

@@ -10,8 +10,15 @@ use crate::model::footholds::Footholds;
 use crate::model::robot::{Robot, Side};
 
 use super::super::footsteps::{Foothold, Segment, StepTiming, generate};
+use crate::model::limits::{
+    ARC_RADIUS_RANGE_M, COORDINATE_RANGE_M, MAX_FOOTHOLDS, STEP_RANGE_M, STEPS_PER_SEGMENT,
+    TURN_ANGLE_RANGE_DEG, YAW_RANGE_RAD,
+};
+use crate::model::num;
+use crate::model::robot::Interval;
+
 use super::file::{
-    Loc, ScenarioFile, StartTable, StepsTable, check_timing, finite, finite_positive,
+    Loc, ScenarioFile, StartTable, StepsTable, check_timing, counted, finite, ranged,
 };
 use super::{StartState, TICK_S};
 
@@ -72,14 +79,28 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
     let start_pos = match st.position_m {
         Some(p) => {
             for v in p {
-                finite(loc, "start", None, "position_m", v)?;
+                ranged(
+                    loc,
+                    ("start", None, "position_m"),
+                    v,
+                    COORDINATE_RANGE_M,
+                    "m",
+                    "a coordinate",
+                )?;
             }
             Vector3::from(p)
         }
         None => Vector3::zeros(),
     };
     let start_width = match st.width_m {
-        Some(w) => finite_positive(loc, "start", None, "width_m", w)?,
+        Some(w) => ranged(
+            loc,
+            ("start", None, "width_m"),
+            w,
+            Interval::new(1e-3, STEP_RANGE_M.max),
+            "m",
+            "the width between the initial feet",
+        )?,
         None => robot.nominal_step_width_m,
     };
     let start = match st.state.as_deref() {
@@ -94,15 +115,22 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
             }
             StartState::Walking
         }
-        Some("rest") => StartState::Rest {
-            weight_shift_m: finite(
-                loc,
-                "start",
-                None,
-                "weight_shift_m",
-                st.weight_shift_m.unwrap_or(0.0),
-            )?,
-        },
+        Some("rest") => {
+            // A rest start is statically stable: the CoM over the support polygon of both
+            // feet, whose lateral extent is the width between the feet plus each sole's
+            // outer half.
+            let half = start_width / 2.0 + robot.foot_y_right_m.max.max(-robot.foot_y_right_m.min);
+            StartState::Rest {
+                weight_shift_m: ranged(
+                    loc,
+                    ("start", None, "weight_shift_m"),
+                    st.weight_shift_m.unwrap_or(0.0),
+                    Interval::new(-half, half),
+                    "m",
+                    "the CoM offset from the midpoint (the CoM at rest over the support polygon of both feet)",
+                )?,
+            }
+        }
         Some(other) => {
             return Err(loc.err(
                 "start",
@@ -114,7 +142,14 @@ pub(super) fn start(st: Option<StartTable>, loc: &Loc, robot: &Robot) -> Result<
     };
 
     let yaw = match st.yaw {
-        Some(v) => finite(loc, "start", None, "yaw", v)?,
+        Some(v) => ranged(
+            loc,
+            ("start", None, "yaw"),
+            v,
+            YAW_RANGE_RAD,
+            "rad",
+            "a heading",
+        )?,
         None => 0.0,
     };
     Ok(Start {
@@ -147,8 +182,26 @@ pub(super) fn footholds(
     }
     let mut segments = Vec::new();
     let mut timings = Vec::new();
+    // Two initial feet, then every step; bounded before any foothold is made.
+    let mut total = 2usize;
     for (i, s) in file.steps.iter().enumerate() {
         let (seg, timing) = parse_segment(loc, i, s, start_width, robot, default_timing)?;
+        total += seg.len();
+        if total > MAX_FOOTHOLDS {
+            let key = match s.kind.as_str() {
+                "stones" => "heights_m",
+                "foothold" => "kind",
+                _ => "count",
+            };
+            return Err(loc.err(
+                "steps",
+                Some(i),
+                key,
+                format!(
+                    "the walk would have {total} footholds with this table; at most {MAX_FOOTHOLDS} (200 steps)"
+                ),
+            ));
+        }
         segments.push(seg);
         timings.push(timing);
     }
@@ -184,8 +237,13 @@ pub(super) fn footholds(
                 Some(i),
                 "dz_m",
                 format!(
-                    "from foothold {} the nominal CoM height would be z_c + dz = {} + {} = {:.4} m, outside the robot's height limits [{}, {}] m (eq. 23)",
-                    h.from_step, robot.nominal_com_height_m, dz, zc, robot.height_m.min, robot.height_m.max
+                    "from foothold {} the nominal CoM height would be z_c + dz = {} + {} = {} m, outside the robot's height limits [{}, {}] m (eq. 23)",
+                    h.from_step,
+                    num(robot.nominal_com_height_m),
+                    num(dz),
+                    num(zc),
+                    num(robot.height_m.min),
+                    num(robot.height_m.max)
                 ),
             ));
         }
@@ -268,8 +326,25 @@ fn parse_segment(
             ));
         }
     }
+    // Lengths within a range beyond any reach (the reach check then names the foothold),
+    // absolute coordinates within the world's range.
+    let length = |key: &str, v: f64| {
+        let range = if s.kind == "foothold" {
+            COORDINATE_RANGE_M
+        } else {
+            STEP_RANGE_M
+        };
+        ranged(loc, (t, o, key), v, range, "m", "a length")
+    };
     let width = match s.width_m {
-        Some(w) => finite_positive(loc, t, o, "width_m", w)?,
+        Some(w) => ranged(
+            loc,
+            (t, o, "width_m"),
+            w,
+            Interval::new(1e-3, STEP_RANGE_M.max),
+            "m",
+            "a step width",
+        )?,
         // Turning on the spot opens the feet by up to the inner limit (the heel of the
         // opening foot swings towards the other sole): by default such steps use the middle
         // of the robot's width range. Arcs turn a little per step and keep the walk's width.
@@ -281,14 +356,19 @@ fn parse_segment(
     };
     let count = |c: Option<usize>| -> Result<usize, InputError> {
         match c {
-            Some(0) => Err(loc.err(t, o, "count", "must be at least 1")),
-            Some(c) => Ok(c),
+            Some(c) => counted(
+                loc,
+                (t, o, "count"),
+                c,
+                STEPS_PER_SEGMENT,
+                "the number of steps",
+            ),
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs count", s.kind))),
         }
     };
     let need = |v: Option<f64>, key: &str| -> Result<f64, InputError> {
         match v {
-            Some(v) => finite(loc, t, o, key, v),
+            Some(v) => length(key, v),
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs {key}", s.kind))),
         }
     };
@@ -296,12 +376,12 @@ fn parse_segment(
         "straight" => Segment::Straight {
             count: count(s.count)?,
             length: match s.length_m {
-                Some(v) => finite(loc, t, o, "length_m", v)?,
+                Some(v) => length("length_m", v)?,
                 None => robot.nominal_step_length_m,
             },
             width,
             rise: match s.rise_m {
-                Some(v) => finite(loc, t, o, "rise_m", v)?,
+                Some(v) => length("rise_m", v)?,
                 None => 0.0,
             },
         },
@@ -321,12 +401,19 @@ fn parse_segment(
                     "kind \"stones\" needs a non-empty list heights_m (one stone per step)",
                 ));
             }
+            counted(
+                loc,
+                (t, o, "heights_m"),
+                heights.len(),
+                STEPS_PER_SEGMENT,
+                "the number of stones",
+            )?;
             for h in &heights {
-                finite(loc, t, o, "heights_m", *h)?;
+                length("heights_m", *h)?;
             }
             Segment::Stones {
                 length: match s.length_m {
-                    Some(v) => finite(loc, t, o, "length_m", v)?,
+                    Some(v) => length("length_m", v)?,
                     None => robot.nominal_step_length_m,
                 },
                 width,
@@ -335,7 +422,15 @@ fn parse_segment(
         }
         "turn" => {
             let count = count(s.count)?;
-            let angle = need(s.angle_deg, "angle_deg")?.to_radians();
+            let angle = ranged(
+                loc,
+                (t, o, "angle_deg"),
+                need(s.angle_deg, "angle_deg")?,
+                TURN_ANGLE_RANGE_DEG,
+                "deg",
+                "a turn",
+            )?
+            .to_radians();
             // Both orders of inner and outer steps must fit the limits.
             let worst = (count.div_ceil(2) as f64) * robot.turn.inner_rad.min(robot.turn.outer_rad)
                 + ((count / 2) as f64) * robot.turn.inner_rad.max(robot.turn.outer_rad);
@@ -357,7 +452,14 @@ fn parse_segment(
                 count,
                 angle,
                 length: match s.length_m {
-                    Some(v) => finite(loc, t, o, "length_m", v)?,
+                    Some(v) => ranged(
+                        loc,
+                        (t, o, "length_m"),
+                        v,
+                        STEP_RANGE_M,
+                        "m",
+                        "a step length",
+                    )?,
                     None => 0.0,
                 },
                 width,
@@ -365,8 +467,23 @@ fn parse_segment(
             }
         }
         "arc" => {
-            let radius = finite_positive(loc, t, o, "radius_m", need(s.radius_m, "radius_m")?)?;
-            let angle = need(s.angle_deg, "angle_deg")?.to_radians();
+            let radius = ranged(
+                loc,
+                (t, o, "radius_m"),
+                need(s.radius_m, "radius_m")?,
+                ARC_RADIUS_RANGE_M,
+                "m",
+                "an arc radius",
+            )?;
+            let angle = ranged(
+                loc,
+                (t, o, "angle_deg"),
+                need(s.angle_deg, "angle_deg")?,
+                TURN_ANGLE_RANGE_DEG,
+                "deg",
+                "a turn",
+            )?
+            .to_radians();
             let (lo, hi) = (
                 robot.turn.inner_rad.min(robot.turn.outer_rad),
                 robot.turn.inner_rad.max(robot.turn.outer_rad),
