@@ -21,6 +21,31 @@ mod baselines {
 
     const TASKS: [Task; 2] = [Task::Task1, Task::Task2];
 
+    /// The baselines' regions are boxes along the world axes: a turned foothold is refused
+    /// with an error naming the baseline, while the same request with headings 0 plans.
+    #[test]
+    fn baselines_refuse_turned_footholds_by_name() {
+        use safegait::baselines::{Method, build_baseline};
+        let (robot, req) = request(Task::Task1);
+        let mut turned = req.clone();
+        turned.footholds.yaw = [0.0, 0.0, 0.2];
+        for m in [
+            Method::LqrDcm,
+            Method::NmpcSqp,
+            Method::VanillaLmpc,
+            Method::LmpcSafe,
+        ] {
+            let g = build_baseline(m, &robot).expect("baseline");
+            assert!(g.plan(&req).is_ok(), "{m}: aligned request refused");
+            let e = match g.plan(&turned) {
+                Ok(_) => panic!("{m}: turned request planned"),
+                Err(e) => e.to_string(),
+            };
+            assert!(e.contains(m.key()) && e.contains("heading"), "{m}: {e}");
+            assert!(e.contains("next") && e.contains("11.46 deg"), "{m}: {e}");
+        }
+    }
+
     fn request(task: Task) -> (Robot, PlanRequest) {
         let robot = Robot::walker2();
         let f = task.footholds(&robot);

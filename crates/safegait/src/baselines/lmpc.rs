@@ -198,6 +198,7 @@ impl Lmpc {
     /// Solve for a request, keeping the QP data.
     pub fn solve(&self, request: &PlanRequest) -> Result<LmpcSolution, BaselineError> {
         let method = self.method();
+        BaselineError::require_aligned(method, request)?;
         let task = Prepared::from_request(&self.robot, request)?;
         let f = &task.footholds;
         let pred = &self.pred;

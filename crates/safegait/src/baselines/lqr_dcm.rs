@@ -246,6 +246,7 @@ impl LqrDcm {
     /// Plan for a request, keeping the intermediate quantities.
     pub fn solve(&self, request: &PlanRequest) -> Result<LqrDcmSolution, BaselineError> {
         let method = Method::LqrDcm;
+        BaselineError::require_aligned(method, request)?;
         let task = Prepared::from_request(&self.robot, request)?;
         let f = &task.footholds;
         let phases = PhaseTimes::of(&self.robot);

@@ -157,6 +157,20 @@ pub enum BaselineError {
         /// What.
         what: String,
     },
+    /// The baselines are written for axis-aligned feet (as in the paper): their support and
+    /// capture regions are boxes along the world axes, so a turned foothold is refused
+    /// rather than planned against the wrong regions.
+    #[error(
+        "{method}: footholds with a heading are not supported by this baseline (the {foot} foothold turns by {yaw_deg:.2} deg); only LC-KMP plans turned feet"
+    )]
+    Turned {
+        /// Which method.
+        method: Method,
+        /// `previous`, `current` or `next`.
+        foot: &'static str,
+        /// Its heading (deg).
+        yaw_deg: f64,
+    },
     /// The LC-KMP planner failed.
     #[error("lc_kmp: {0}")]
     Plan(PlanError),
@@ -198,12 +212,30 @@ impl BaselineError {
         }
     }
 
+    /// `Ok` when every foothold of `request` has heading 0, else [`BaselineError::Turned`].
+    pub fn require_aligned(method: Method, request: &PlanRequest) -> Result<(), BaselineError> {
+        let yaw = request.footholds.yaw;
+        match ["previous", "current", "next"]
+            .into_iter()
+            .zip(yaw)
+            .find(|(_, y)| *y != 0.0)
+        {
+            Some((foot, y)) => Err(BaselineError::Turned {
+                method,
+                foot,
+                yaw_deg: y.to_degrees(),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// The key of the method the error belongs to (`lc_kmp` where none is named).
     fn method_key(&self) -> &'static str {
         match self {
             BaselineError::Qp { method, .. }
             | BaselineError::NotConverged { method, .. }
-            | BaselineError::NonFinite { method, .. } => method.key(),
+            | BaselineError::NonFinite { method, .. }
+            | BaselineError::Turned { method, .. } => method.key(),
             _ => Method::LcKmp.key(),
         }
     }

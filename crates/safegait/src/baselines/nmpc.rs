@@ -287,6 +287,7 @@ impl Nmpc {
     /// Solve for a request by SQP.
     pub fn solve(&self, request: &PlanRequest) -> Result<NmpcSolution, BaselineError> {
         let method = Method::NmpcSqp;
+        BaselineError::require_aligned(method, request)?;
         let task = Prepared::from_request(&self.robot, request)?;
         let f = &task.footholds;
         let pred = &self.pred;
