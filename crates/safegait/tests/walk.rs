@@ -333,10 +333,15 @@ mod walk {
     /// loop's forward threshold dropped from 40.88 to 37.88 N s, below open loop's 40.69).
     #[test]
     fn a_push_beyond_the_capture_region_is_planned_from_the_nearest_capturable_state() {
-        let sc = with_push(
+        let mut sc = with_push(
             "stairs",
             "[[push]]\ntime_s = 3.15\nimpulse_Ns = 38.25\ndirection = \"forward\"\n",
         );
+        // With push recovery the foot moves and the state is capturable: survived too.
+        let adjusted = walk(&sc, Mode::ClosedLoop, false).expect("walk");
+        assert!(!adjusted.summary.fell && adjusted.summary.stopped);
+        // The fixed-foothold path (`--no-step-adjustment`) is what this test is about.
+        sc.step_adjustment.enabled = false;
         let r = walk(&sc, Mode::ClosedLoop, true).expect("walk");
         let s = &r.summary;
         assert!(!s.fell && s.stopped, "{:?}", s.replan_events);
@@ -369,10 +374,14 @@ mod walk {
     /// now keeps the current plan, with which the robot does not fall.
     #[test]
     fn closed_loop_is_not_worse_than_keeping_the_plan() {
-        let sc = with_push(
+        let mut sc = with_push(
             "stairs",
             "[[push]]\ntime_s = 2.0\nimpulse_Ns = 24.0\ndirection = \"right\"\n",
         );
+        let adjusted = walk(&sc, Mode::ClosedLoop, false).expect("walk");
+        assert!(!adjusted.summary.fell && adjusted.summary.stopped);
+        // The fixed-foothold path (`--no-step-adjustment`) is what this test is about.
+        sc.step_adjustment.enabled = false;
         let open = walk(&sc, Mode::OpenLoop, false).expect("walk");
         assert!(!open.summary.fell && open.summary.stopped);
         let closed = walk(&sc, Mode::ClosedLoop, false).expect("walk");

@@ -1,9 +1,10 @@
 //! The paper's tasks with every yaw 0 give the same plans as before headings existed
 //! (issue 16): the CoM, velocity and acceleration on the 1 ms grid of Task 1 and Task 2
 //! (Walker2 and COMAN, right and left support, both formulations, and a request from a
-//! pushed state) against `tests/data/yaw0_plans.txt`, written by the code of commit
-//! 4ddbde2 (before footholds had a heading) with `SAFEGAIT_BLESS=1`. The file holds the
-//! bits of every value, so the comparison is against that code's numbers, not this one's.
+//! pushed state) against `tests/data/yaw0_plans.txt`, written with `SAFEGAIT_BLESS=1` by
+//! the code before footholds had a heading (with the exact start of a plan from a given
+//! state, which changed the pushed cases). The file holds the bits of every value, so the
+//! comparison is against that code's numbers, not this one's.
 
 use std::fmt::Write as _;
 use std::sync::Arc;

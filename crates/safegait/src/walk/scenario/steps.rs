@@ -368,6 +368,8 @@ fn parse_segment(
     };
     let need = |v: Option<f64>, key: &str| -> Result<f64, InputError> {
         match v {
+            // Not lengths: the callers check them against their own ranges.
+            Some(v) if key == "angle_deg" || key == "radius_m" => Ok(v),
             Some(v) => length(key, v),
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs {key}", s.kind))),
         }
