@@ -182,3 +182,24 @@ def test_skill_properties_and_help(skill: sg.Skill) -> None:
         assert word in doc, word
     assert "m/s" in (sg.Plan.sample.__doc__ or "")
     assert sg.__version__.count(".") == 2
+
+
+def test_footholds_with_a_heading_turn_the_plan(skill: sg.Skill) -> None:
+    """Footholds of four numbers (issue 16): the Task 2 request turned about z by 0.7 rad
+    (positions rotated here with NumPy, every heading 0.7) gives the Task 2 plan rotated
+    with them; four numbers with yaw 0 give the three-number plan bit for bit."""
+    prev, cur, nxt = [0.0, 0.1, 0.0], [0.25, -0.1, 0.07], [0.45, 0.1, 0.0]
+    planner = skill.planner()
+    base = planner.plan(prev, cur, nxt, support="right").sample()
+    same = planner.plan(prev + [0.0], cur + [0.0], nxt + [0.0], support="right").sample()
+    assert np.array_equal(base["com"], same["com"])
+    a = 0.7
+    rot = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    turned = [list(rot @ np.array(p)) + [a] for p in (prev, cur, nxt)]
+    fh = sg.Footholds(turned[0], turned[1], turned[2], support="right")
+    assert np.allclose(fh.yaw, [a, a, a])
+    plan = planner.plan(fh)
+    got = plan.sample()
+    assert plan.report["verified"]
+    assert np.max(np.abs(got["com"] - base["com"] @ rot.T)) <= 1e-9
+    assert np.max(np.abs(got["com_vel"] - base["com_vel"] @ rot.T)) <= 1e-9
