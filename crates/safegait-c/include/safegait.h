@@ -108,6 +108,10 @@ struct sg_footholds {
   double next[3];
   // Which foot `current` is: `SG_SIDE_RIGHT` or `SG_SIDE_LEFT` (an `sg_side`).
   int support;
+  // Headings of `previous`, `current` and `next` (rad about z, 0 = facing +x): each sole
+  // is the robot's foot rectangle turned by its yaw. Last in the struct, so a caller that
+  // zero-initialises it (`= {0}`, `memset`) gets axis-aligned feet.
+  double yaw[3];
 };
 
 // One demonstration in memory: `samples` rows of `columns` doubles, row-major, times

@@ -86,6 +86,10 @@ pub struct sg_footholds {
     pub next: [f64; 3],
     /// Which foot `current` is: `SG_SIDE_RIGHT` or `SG_SIDE_LEFT` (an `sg_side`).
     pub support: c_int,
+    /// Headings of `previous`, `current` and `next` (rad about z, 0 = facing +x): each sole
+    /// is the robot's foot rectangle turned by its yaw. Last in the struct, so a caller that
+    /// zero-initialises it (`= {0}`, `memset`) gets axis-aligned feet.
+    pub yaw: [f64; 3],
 }
 
 /// One demonstration in memory: `samples` rows of `columns` doubles, row-major, times
@@ -675,6 +679,7 @@ fn to_c_footholds(f: &Footholds) -> sg_footholds {
             Side::Right => sg_side::SG_SIDE_RIGHT as c_int,
             Side::Left => sg_side::SG_SIDE_LEFT as c_int,
         },
+        yaw: f.yaw,
     }
 }
 
@@ -697,7 +702,7 @@ fn from_c_footholds(f: &sg_footholds) -> Result<Footholds, Failure> {
         current: v(f.current),
         next: v(f.next),
         support: side(f.support, "support")?,
-        yaw: [0.0; 3],
+        yaw: f.yaw,
     })
 }
 

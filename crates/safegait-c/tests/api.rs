@@ -65,6 +65,65 @@ fn plan_task2(robot: *const sg_robot, skill: *const sg_skill) -> (sg_report, Vec
     }
 }
 
+/// Footholds with a heading through `sg_plan` give the plan the Rust API gives for the same
+/// footholds, value for value; headings 0 are the axis-aligned plan.
+#[test]
+fn footholds_with_a_heading_plan_as_in_rust() {
+    use safegait::prelude::*;
+    let rust_robot = Robot::walker2();
+    let skill_rs = Skill::builder(rust_robot.clone()).learn().expect("learn");
+    let f_rs = Task::Task2
+        .footholds(&rust_robot)
+        .rotated(0.5, nalgebra::Vector3::zeros());
+    assert!(f_rs.yaw.iter().all(|y| (*y - 0.5).abs() < 1e-15));
+    let want = skill_rs
+        .planner()
+        .plan(&PlanRequest::new(f_rs))
+        .expect("plan");
+    let r = robot();
+    // SAFETY: valid handles and out-pointers throughout.
+    unsafe {
+        let mut skill = ptr::null_mut();
+        assert_eq!(
+            sg_skill_learn(r, ptr::null(), ptr::null(), 0, &mut skill),
+            sg_status::SG_OK
+        );
+        let mut planner = ptr::null_mut();
+        assert_eq!(sg_planner_new(skill, &mut planner), sg_status::SG_OK);
+        let mut plan = ptr::null_mut();
+        assert_eq!(sg_plan_new(&mut plan), sg_status::SG_OK);
+        let v = |p: nalgebra::Vector3<f64>| [p.x, p.y, p.z];
+        let f = sg_footholds {
+            previous: v(f_rs.previous),
+            current: v(f_rs.current),
+            next: v(f_rs.next),
+            support: sg_side::SG_SIDE_RIGHT as i32,
+            yaw: f_rs.yaw,
+        };
+        assert_eq!(sg_plan(planner, &f, ptr::null(), plan), sg_status::SG_OK);
+        let (mut samples, mut count) = (ptr::null(), 0);
+        assert_eq!(
+            sg_plan_samples(plan, &mut samples, &mut count),
+            sg_status::SG_OK
+        );
+        let got = std::slice::from_raw_parts(samples, 9 * count);
+        assert_eq!(count, want.samples.len());
+        for (k, e) in want.samples.iter().enumerate() {
+            for i in 0..9 {
+                assert_eq!(got[9 * k + i], e[i], "sample {k}, component {i}");
+            }
+        }
+        // The paper's tasks come back axis-aligned.
+        let mut back = std::mem::zeroed::<sg_footholds>();
+        assert_eq!(sg_task_footholds(r, 2, &mut back), sg_status::SG_OK);
+        assert_eq!(back.yaw, [0.0; 3]);
+        sg_plan_free(plan);
+        sg_planner_free(planner);
+        sg_skill_free(skill);
+        sg_robot_free(r);
+    }
+}
+
 #[test]
 fn skills_from_arrays_equal_skills_from_files() {
     let robot = robot();
