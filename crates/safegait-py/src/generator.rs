@@ -6,7 +6,6 @@ use std::sync::Arc;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 use safegait::InputError as RsInputError;
 use safegait::baselines::{Method, Prepared, build_baseline};
 use safegait::constraints::{ConstraintSpec, Constraints, Phase};
@@ -15,9 +14,9 @@ use safegait::learn::skill::time_grid;
 use safegait::model::{Eta, Footholds, vhip};
 use safegait::plan::{Generator, Outcome, SolveStats, Trajectory, Verification, verify_trajectory};
 
-use crate::convert::{array1, array2, json_to_py, names_array};
+use crate::convert::json_to_py;
 use crate::errors::{baseline_error, generator_plan_error, guarded, input_error, panic_error};
-use crate::plan::{PHASES, plan_args};
+use crate::plan::{SampleTable, plan_args};
 use crate::robot::{PyFootholds, PyRobot};
 use crate::skill::robot_arg;
 
@@ -356,47 +355,21 @@ impl PyTrajectory {
             ));
         }
         let grid = time_grid(duration, dt);
-        let n = grid.len();
-        let mut eta: Vec<[f64; 9]> = Vec::with_capacity(n);
-        let mut dcm: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut cop: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut lo: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut hi: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut phase: Vec<i64> = Vec::with_capacity(n);
-        let mut support_z: Vec<f64> = Vec::with_capacity(n);
-        let mut omega: Vec<f64> = Vec::with_capacity(n);
+        let mut table = SampleTable::with_capacity(grid.len());
         for &t in &grid {
             let e = self.eta(t);
             let w = self.constraints.true_omega(t, &e);
-            let [bx, by] = self.bounds(t);
-            eta.push(e.into());
-            dcm.push(vhip::dcm(&e, w));
-            cop.push(vhip::cop(&e, w));
-            lo.push([bx.min, by.min]);
-            hi.push([bx.max, by.max]);
-            phase.push(Phase::index(self.phase_of(t)) as i64);
-            support_z.push(self.constraints.support_height(t));
-            omega.push(w);
+            table.push(
+                &e,
+                vhip::dcm(&e, w),
+                vhip::cop(&e, w),
+                self.bounds(t),
+                self.phase_of(t),
+                self.constraints.support_height(t),
+                w,
+            );
         }
-        let split = |off: usize| -> Vec<[f64; 3]> {
-            eta.iter()
-                .map(|e| [e[off], e[off + 1], e[off + 2]])
-                .collect()
-        };
-        let d = PyDict::new(py);
-        d.set_item("t", array1(py, grid))?;
-        d.set_item("com", array2(py, &split(0))?)?;
-        d.set_item("com_vel", array2(py, &split(3))?)?;
-        d.set_item("com_acc", array2(py, &split(6))?)?;
-        d.set_item("eta", array2(py, &eta)?)?;
-        d.set_item("dcm", array2(py, &dcm)?)?;
-        d.set_item("cop", array2(py, &cop)?)?;
-        d.set_item("dcm_lo", array2(py, &lo)?)?;
-        d.set_item("dcm_hi", array2(py, &hi)?)?;
-        d.set_item("phase", names_array(py, &PHASES, phase)?)?;
-        d.set_item("support_z", array1(py, support_z))?;
-        d.set_item("omega", array1(py, omega))?;
-        Ok(d.into_any().unbind())
+        table.into_dict(py, grid)
     }
 
     fn __repr__(&self) -> String {

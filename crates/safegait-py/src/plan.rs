@@ -10,7 +10,7 @@ use safegait::Task;
 use safegait::constraints::Phase;
 use safegait::learn::Skill;
 use safegait::learn::skill::time_grid;
-use safegait::model::{Eta, PlanRequest};
+use safegait::model::{Eta, Interval, PlanRequest};
 use safegait::plan::{Plan, Planner, PlannerSettings};
 
 use crate::convert::{array1, array2, finite_array, json_to_py, names_array};
@@ -266,6 +266,80 @@ impl PyPlan {
     }
 }
 
+/// The columns of `Plan.sample` and `Trajectory.sample`, filled time by time.
+pub(crate) struct SampleTable {
+    eta: Vec<[f64; 9]>,
+    dcm: Vec<[f64; 2]>,
+    cop: Vec<[f64; 2]>,
+    lo: Vec<[f64; 2]>,
+    hi: Vec<[f64; 2]>,
+    phase: Vec<i64>,
+    support_z: Vec<f64>,
+    omega: Vec<f64>,
+}
+
+impl SampleTable {
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        SampleTable {
+            eta: Vec::with_capacity(n),
+            dcm: Vec::with_capacity(n),
+            cop: Vec::with_capacity(n),
+            lo: Vec::with_capacity(n),
+            hi: Vec::with_capacity(n),
+            phase: Vec::with_capacity(n),
+            support_z: Vec::with_capacity(n),
+            omega: Vec::with_capacity(n),
+        }
+    }
+
+    /// One time: the state, its DCM and CoP, the DCM bounds per axis, the phase, the
+    /// ground height and omega.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn push(
+        &mut self,
+        e: &Eta,
+        dcm: [f64; 2],
+        cop: [f64; 2],
+        [bx, by]: [Interval; 2],
+        phase: Phase,
+        support_z: f64,
+        omega: f64,
+    ) {
+        self.eta.push((*e).into());
+        self.dcm.push(dcm);
+        self.cop.push(cop);
+        self.lo.push([bx.min, by.min]);
+        self.hi.push([bx.max, by.max]);
+        self.phase.push(Phase::index(phase) as i64);
+        self.support_z.push(support_z);
+        self.omega.push(omega);
+    }
+
+    /// The dict of NumPy arrays, with the times `grid`.
+    pub(crate) fn into_dict(self, py: Python<'_>, grid: Vec<f64>) -> PyResult<Py<PyAny>> {
+        let split = |off: usize| -> Vec<[f64; 3]> {
+            self.eta
+                .iter()
+                .map(|e| [e[off], e[off + 1], e[off + 2]])
+                .collect()
+        };
+        let d = PyDict::new(py);
+        d.set_item("t", array1(py, grid))?;
+        d.set_item("com", array2(py, &split(0))?)?;
+        d.set_item("com_vel", array2(py, &split(3))?)?;
+        d.set_item("com_acc", array2(py, &split(6))?)?;
+        d.set_item("eta", array2(py, &self.eta)?)?;
+        d.set_item("dcm", array2(py, &self.dcm)?)?;
+        d.set_item("cop", array2(py, &self.cop)?)?;
+        d.set_item("dcm_lo", array2(py, &self.lo)?)?;
+        d.set_item("dcm_hi", array2(py, &self.hi)?)?;
+        d.set_item("phase", names_array(py, &PHASES, self.phase)?)?;
+        d.set_item("support_z", array1(py, self.support_z))?;
+        d.set_item("omega", array1(py, self.omega))?;
+        Ok(d.into_any().unbind())
+    }
+}
+
 /// Names of the phases in index order.
 pub const PHASES: [&str; 4] = ["ds1", "ss1", "ds2", "ss2"];
 
@@ -359,15 +433,7 @@ impl PyPlan {
         let grid = time_grid(duration, dt);
         let own =
             grid.len() == plan.times().len() && grid.iter().zip(plan.times()).all(|(a, b)| a == b);
-        let n = grid.len();
-        let mut eta: Vec<[f64; 9]> = Vec::with_capacity(n);
-        let mut dcm: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut cop: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut lo: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut hi: Vec<[f64; 2]> = Vec::with_capacity(n);
-        let mut phase: Vec<i64> = Vec::with_capacity(n);
-        let mut support_z: Vec<f64> = Vec::with_capacity(n);
-        let mut omega: Vec<f64> = Vec::with_capacity(n);
+        let mut table = SampleTable::with_capacity(grid.len());
         for (k, &t) in grid.iter().enumerate() {
             let e: Eta = if own {
                 plan.samples[k]
@@ -381,35 +447,17 @@ impl PyPlan {
             } else {
                 (plan.dcm(t, &e), plan.cop(t, &e))
             };
-            let [bx, by] = plan.dcm_bounds(t);
-            eta.push(e.into());
-            dcm.push(xi);
-            cop.push(p);
-            lo.push([bx.min, by.min]);
-            hi.push([bx.max, by.max]);
-            phase.push(Phase::index(plan.phase(t)) as i64);
-            support_z.push(plan.support_height(t));
-            omega.push(plan.omega(t, &e));
+            table.push(
+                &e,
+                xi,
+                p,
+                plan.dcm_bounds(t),
+                plan.phase(t),
+                plan.support_height(t),
+                plan.omega(t, &e),
+            );
         }
-        let split = |off: usize| -> Vec<[f64; 3]> {
-            eta.iter()
-                .map(|e| [e[off], e[off + 1], e[off + 2]])
-                .collect()
-        };
-        let d = PyDict::new(py);
-        d.set_item("t", array1(py, grid))?;
-        d.set_item("com", array2(py, &split(0))?)?;
-        d.set_item("com_vel", array2(py, &split(3))?)?;
-        d.set_item("com_acc", array2(py, &split(6))?)?;
-        d.set_item("eta", array2(py, &eta)?)?;
-        d.set_item("dcm", array2(py, &dcm)?)?;
-        d.set_item("cop", array2(py, &cop)?)?;
-        d.set_item("dcm_lo", array2(py, &lo)?)?;
-        d.set_item("dcm_hi", array2(py, &hi)?)?;
-        d.set_item("phase", names_array(py, &PHASES, phase)?)?;
-        d.set_item("support_z", array1(py, support_z))?;
-        d.set_item("omega", array1(py, omega))?;
-        Ok(d.into_any().unbind())
+        table.into_dict(py, grid)
     }
 
     fn __repr__(&self) -> String {
