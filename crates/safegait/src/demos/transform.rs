@@ -114,13 +114,23 @@ impl DemoSet {
     /// the result covers exactly `[0, 2 T_target]`; the end points `0` and `2T` stay exact.
     pub fn scaled_to(&self, source: &Robot, target: &Robot) -> DemoSet {
         let f = ScaleFactors::between(source, target, self.step_time_s);
+        let note = format!(
+            "scaled {} -> {} (x {:.6}, y {:.6}, z {:.6}, t {:.6})",
+            source.name, target.name, f.x, f.y, f.z, f.t
+        );
+        self.rescaled(&f, &target.name, target.step_time_s, note)
+    }
+
+    /// Every demonstration scaled by `f`, the end point `2T` mapped exactly onto
+    /// `2 step_time_s`: a set of `robot` with that step time, `note` among its transforms.
+    fn rescaled(&self, f: &ScaleFactors, robot: &str, step_time_s: f64, note: String) -> DemoSet {
         let end = 2.0 * self.step_time_s;
-        let new_end = 2.0 * target.step_time_s;
+        let new_end = 2.0 * step_time_s;
         let demos = self
             .demos
             .iter()
             .map(|d| {
-                let mut s = d.scaled(&f);
+                let mut s = d.scaled(f);
                 for (t, t0) in s.t.iter_mut().zip(&d.t) {
                     if *t0 == end {
                         *t = new_end;
@@ -131,14 +141,11 @@ impl DemoSet {
             .collect();
         let mut generator = self.generator.clone();
         if let Some(g) = generator.as_mut() {
-            g.transforms.push(format!(
-                "scaled {} -> {} (x {:.6}, y {:.6}, z {:.6}, t {:.6})",
-                source.name, target.name, f.x, f.y, f.z, f.t
-            ));
+            g.transforms.push(note);
         }
         DemoSet {
-            source_robot: target.name.clone(),
-            step_time_s: target.step_time_s,
+            source_robot: robot.to_string(),
+            step_time_s,
             support: self.support,
             demos,
             generator,
@@ -163,36 +170,12 @@ impl DemoSet {
             z: 1.0,
             t: step_time_s / self.step_time_s,
         };
-        let end = 2.0 * self.step_time_s;
-        let new_end = 2.0 * step_time_s;
-        let demos = self
-            .demos
-            .iter()
-            .map(|d| {
-                let mut s = d.scaled(&f);
-                for (t, t0) in s.t.iter_mut().zip(&d.t) {
-                    if *t0 == end {
-                        *t = new_end;
-                    }
-                }
-                s
-            })
-            .collect();
-        let mut generator = self.generator.clone();
-        if let Some(g) = generator.as_mut() {
-            g.transforms.push(format!(
-                "time-scaled {} -> {} s",
-                crate::model::num(self.step_time_s),
-                crate::model::num(step_time_s)
-            ));
-        }
-        DemoSet {
-            source_robot: self.source_robot.clone(),
-            step_time_s,
-            support: self.support,
-            demos,
-            generator,
-        }
+        let note = format!(
+            "time-scaled {} -> {} s",
+            crate::model::num(self.step_time_s),
+            crate::model::num(step_time_s)
+        );
+        self.rescaled(&f, &self.source_robot, step_time_s, note)
     }
 
     /// The set as demonstrations for `target`: unchanged if it was recorded on `target` (its
