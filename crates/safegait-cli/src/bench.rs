@@ -22,6 +22,11 @@ pub struct BenchArgs {
     /// at every time, solved cold).
     #[arg(long, default_value_t = 10)]
     pub straightforward: usize,
+    /// Repeats of each pushed state in the push-replan series (stairs, pushes of 10-40 N s
+    /// in four directions at the sweep time): the replan with step adjustment against the
+    /// fixed-foothold replan of the same state. 0 skips the series.
+    #[arg(long, default_value_t = 20)]
+    pub push_repeats: usize,
     /// Skip the scaling study (grids of 57/113/225 points, 4/16/64 demonstrations).
     #[arg(long)]
     pub no_scaling: bool,
@@ -146,6 +151,23 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
     let sf_requests = bench::replan_requests(&robot, &skill, Task::Task2, args.straightforward, 3);
     let straight = bench::bench_straightforward(&skill, &sf_requests);
     done += sf_w;
+    bar.label("bench: push replans");
+    let push = if args.push_repeats == 0 {
+        None
+    } else {
+        let scenario = safegait::walk::Scenario::resolve("stairs", &Default::default())?;
+        let generators = safegait::walk::GeneratorSet::lc_kmp(&scenario)?;
+        let pushes = safegait::apps::bench_push::push_set(
+            safegait::walk::sweep::default_push_time(&scenario),
+            &[10.0, 20.0, 30.0, 40.0],
+        );
+        Some(safegait::apps::bench_push::bench_push_replans(
+            &scenario,
+            &generators,
+            &pushes,
+            args.push_repeats,
+        )?)
+    };
     bar.label("bench: scaling");
     bar.set(done, total);
     let scaling = if args.no_scaling {
@@ -197,6 +219,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             "learn_ms": learn.whole,
             "learn_stages_ms": learn,
             "straightforward": straight,
+            "push_replan": push,
             "skill_bytes": skill.memory_bytes(),
             "series": series,
             "scaling": scaling,
@@ -252,6 +275,24 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             straight.straightforward_ms.median / w.replan_ms.median,
             straight.max_position_difference_m,
             straight.active_set_mismatches
+        );
+    }
+    if let Some(p) = &push {
+        outln!(
+            "\npush replans ({}: {} pushed states x {} repeats; medians: {} candidates ranked, {} planned; {} decisions moved the foothold)\n| replan (ms) | median | p95 | p99 | max |\n|---|---|---|---|---|",
+            p.scenario,
+            p.requests,
+            p.repeats,
+            p.ranked_median,
+            p.plans_median,
+            p.moved
+        );
+        outln!("{}", row("fixed footholds", &p.fixed_ms));
+        outln!("{}", row("with step adjustment", &p.adjusted_ms));
+        outln!(
+            "with step adjustment over fixed footholds: median {:.2}x, p99 {:.2}x (goal: at most 2x)",
+            p.median_ratio,
+            p.p99_ratio
         );
     }
     if !scaling.is_empty() {

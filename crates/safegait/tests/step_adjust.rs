@@ -11,7 +11,9 @@ mod step_adjust {
     use nalgebra::{Vector2, Vector3};
     use safegait::model::robot::Side;
     use safegait::util::rng::Rng;
-    use safegait::walk::step_adjust::{StepAdjustSettings, SteppingRegion, candidates};
+    use safegait::walk::step_adjust::{
+        Prediction, StepAdjustSettings, SteppingRegion, candidates, rank,
+    };
     use safegait::walk::{Foothold, GeneratorSet, Mode, Overrides, Scenario, walk_with};
 
     fn parse(text: &str) -> Scenario {
@@ -168,11 +170,24 @@ mod step_adjust {
                 grid_m: 0.025,
                 ..StepAdjustSettings::default()
             };
-            let cands = candidates(robot, &footholds, 0, &settings);
+            let mut cands = candidates(robot, &footholds, 0, &settings);
+            // Ranked from a target: a permutation, nearest first (brute force: the
+            // minimum over the unranked list).
+            let target =
+                nom.xy() + Vector2::new(rng.uniform_in(-0.2, 0.2), rng.uniform_in(-0.2, 0.2));
+            let nearest = cands
+                .iter()
+                .map(|c| (c.xy() - target).norm())
+                .fold(f64::INFINITY, f64::min);
+            let before = cands.len();
+            rank(&mut cands, target);
+            assert_eq!(cands.len(), before);
+            if let Some(first) = cands.first() {
+                assert_eq!((first.xy() - target).norm(), nearest);
+            }
             let mut last = 0.0;
             for c in &cands {
-                // Ordered by distance from the nominal foothold.
-                let d = (c.xy() - nom.xy()).norm();
+                let d = (c.xy() - target).norm();
                 assert!(d >= last - 1e-12);
                 last = d;
                 // The whole sole inside one region, standing at its height.
@@ -212,6 +227,78 @@ mod step_adjust {
             }
         }
         assert!(checked > 100, "only {checked} candidates checked");
+    }
+
+    /// RK4 of `d/dt x = f(x)` from 0 to `t`.
+    fn rk4(mut x: Vector2<f64>, t: f64, f: impl Fn(Vector2<f64>) -> Vector2<f64>) -> Vector2<f64> {
+        let n = 20_000;
+        let h = t / n as f64;
+        for _ in 0..n {
+            let k1 = f(x);
+            let k2 = f(x + 0.5 * h * k1);
+            let k3 = f(x + 0.5 * h * k2);
+            let k4 = f(x + h * k3);
+            x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        }
+        x
+    }
+
+    #[test]
+    fn the_touchdown_prediction_and_target_follow_the_lip_integrated_numerically() {
+        let mut rng = Rng::new(5);
+        for _ in 0..50 {
+            let p = Prediction {
+                tau: rng.uniform_in(0.0, 0.4),
+                omega: rng.uniform_in(3.0, 5.0),
+                xi: Vector2::new(rng.uniform_in(-0.3, 0.3), rng.uniform_in(-0.3, 0.3)),
+                error: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
+                cop: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
+                vertical: [0.6, 0.0],
+            };
+            let td = p.tau + rng.uniform_in(0.05, 0.5);
+            // The DCM with the CoP held: d/dt xi = omega (xi - p) (eq. 9 dynamics).
+            let xi = rk4(p.xi, td - p.tau, |x| p.omega * (x - p.cop));
+            assert!((p.touchdown_dcm(td) - xi).norm() < 1e-9, "{:?}", p);
+            // The DCM error with the CoP as planned: d/dt e = omega e.
+            let nominal = Vector3::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0), 0.2);
+            let e = rk4(p.error, td - p.tau, |x| p.omega * x);
+            assert!((p.target(nominal, td) - (nominal.xy() + e)).norm() < 1e-9);
+            // A touchdown already past predicts the measured DCM itself.
+            assert!((p.touchdown_dcm(p.tau - 0.1) - p.xi).norm() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_push_decision_plans_at_most_max_plans_and_steps_with_the_push() {
+        for max_plans in [1, 3] {
+            let sc = stairs_with(&format!(
+                "{PUSH_44}\n[step_adjustment]\nmax_plans = {max_plans}\n"
+            ));
+            assert_eq!(sc.step_adjustment.max_plans, max_plans);
+            let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+            let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+            let s = &res.summary;
+            assert!(
+                !s.fell && s.stopped,
+                "max_plans {max_plans}: {:?}",
+                s.fall_reason
+            );
+            let pushed: Vec<_> = s
+                .step_adjustments
+                .iter()
+                .filter(|a| a.trigger == "push_detected")
+                .collect();
+            assert!(!pushed.is_empty());
+            for a in &s.step_adjustments {
+                // The nominal plan of a cycle replan, the ranked ones, and a fallback.
+                assert!(a.candidates <= max_plans + 2, "{a:?}");
+                assert!(a.candidates <= a.ranked + 1, "{a:?}");
+            }
+            // A forward push moves the first decided foothold forward, not back.
+            let first = pushed[0];
+            let moved = first.adjusted.expect("the 44 N s push needs a moved foot");
+            assert!(moved[0] > first.original[0], "{first:?}");
+        }
     }
 
     #[test]
@@ -280,5 +367,15 @@ mod step_adjust {
         let e = Scenario::from_toml_str(&off, Path::new("t.toml"), None, &Overrides::default())
             .expect_err("the stairs are not on the floor region");
         assert!(e.to_string().contains("does not stand"), "{e}");
+        for (line, field) in [
+            ("max_plans = 0", "step_adjustment.max_plans"),
+            ("step_times_s = [0.1]", "step_adjustment.step_times_s"),
+            ("step_times_s = [0.6, 9.0]", "step_adjustment.step_times_s"),
+        ] {
+            let bad = format!("{text}\n[step_adjustment]\n{line}\n");
+            let e = Scenario::from_toml_str(&bad, Path::new("t.toml"), None, &Overrides::default())
+                .expect_err(line);
+            assert!(e.to_string().contains(field), "{line}: {e}");
+        }
     }
 }

@@ -3,6 +3,7 @@
 //! plots. Behind the `apps` feature (on for the CLI).
 
 pub mod bench;
+pub mod bench_push;
 pub mod compare;
 pub mod compare_walks;
 pub mod html;

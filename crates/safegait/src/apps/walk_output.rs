@@ -178,7 +178,14 @@ pub fn adjustments_csv(result: &WalkResult) -> String {
     ] {
         cols.push((n, "m"));
     }
-    cols.extend([("adjusted", "-"), ("candidates", "-"), ("reason", "-")]);
+    cols.extend([
+        ("original_step_time_s", "s"),
+        ("step_time_s", "s"),
+        ("adjusted", "-"),
+        ("candidates", "-"),
+        ("ranked", "-"),
+        ("reason", "-"),
+    ]);
     let mut out = CsvText::new(&cols);
     for a in &result.summary.step_adjustments {
         let mut row = vec![
@@ -193,8 +200,11 @@ pub fn adjustments_csv(result: &WalkResult) -> String {
             None => row.extend([s(""), s(""), s("")]),
         }
         row.extend([
+            f(a.original_step_time_s, 3),
+            f(a.step_time_s, 3),
             Cell::Bool(a.adjusted.is_some()),
             Cell::Int(a.candidates as i64),
+            Cell::Int(a.ranked as i64),
             s(a.reason.clone()),
         ]);
         out.row(&row);

@@ -431,6 +431,17 @@ impl<'a> Walker<'a> {
         self.plans.last()
     }
 
+    /// The footholds as the walk uses them now (step adjustment moves them).
+    pub fn footholds(&self) -> &[Foothold] {
+        &self.footholds
+    }
+
+    /// The simulated state as `eta` (what closed loop measures), with the acceleration the
+    /// last inputs produce at it.
+    pub fn measured_state(&self) -> Eta {
+        self.measured_eta()
+    }
+
     /// Push recovery is on: closed loop and the scenario's step adjustment enabled.
     fn adjusting(&self) -> bool {
         self.mode == Mode::ClosedLoop && self.scenario.step_adjustment.enabled

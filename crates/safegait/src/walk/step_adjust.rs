@@ -37,14 +37,15 @@ use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
 use crate::constraints::geometry::{Foot, axis_direction};
+use crate::constraints::{Constraints, PhaseTimes};
 use crate::model::robot::{Interval, Robot};
-use crate::model::{Eta, Footholds, reach::check_reach};
+use crate::model::{Eta, Footholds, reach::check_reach, vhip};
 use crate::plan::Outcome;
 
-use super::footsteps::Foothold;
+use super::footsteps::{Foothold, StepTiming};
 use super::generators::GeneratorSet;
 use super::horizon::{CycleFailure, CyclePlan, plan_cycle};
-use super::scenario::Scenario;
+use super::scenario::{Scenario, TICK_S};
 
 /// An allowed stepping region: a horizontal rectangle at a height (a stair's tread, a
 /// stepping stone). A foothold is on it when its whole sole is inside the rectangle.
@@ -82,6 +83,13 @@ pub struct StepAdjustSettings {
     pub dcm_band_m: f64,
     /// Spacing of the candidate grid in the reach region (m).
     pub grid_m: f64,
+    /// Candidate footholds planned per decision, best-ranked first ([`rank`]); the
+    /// nominal plan of a cycle replan is planned besides them.
+    pub max_plans: usize,
+    /// Step durations the decision may give the step onto the decided foothold besides the
+    /// scheduled one, tried in this order after it (s; each is one more skill learned at
+    /// the walk's start). Empty: the scheduled duration only.
+    pub step_times_s: Vec<f64>,
     /// Allowed stepping regions; empty: the whole floor at the nominal foothold's height.
     pub regions: Vec<SteppingRegion>,
 }
@@ -92,6 +100,8 @@ impl Default for StepAdjustSettings {
             enabled: true,
             dcm_band_m: 0.02,
             grid_m: 0.025,
+            max_plans: 1,
+            step_times_s: Vec::new(),
             regions: Vec::new(),
         }
     }
@@ -112,8 +122,15 @@ pub struct StepAdjustment {
     pub original: [f64; 3],
     /// The foothold used; `None` when no candidate was capturable (the nominal is kept).
     pub adjusted: Option<[f64; 3]>,
+    /// Duration of the step onto the foothold before the decision (s).
+    pub original_step_time_s: f64,
+    /// Duration of the step onto the foothold used (s; [`StepAdjustSettings::step_times_s`]).
+    pub step_time_s: f64,
     /// Candidates planned (the nominal one included).
     pub candidates: usize,
+    /// Candidate footholds ranked (within reach and on allowed ground, the nominal one
+    /// included); the best [`StepAdjustSettings::max_plans`] of them were planned.
+    pub ranked: usize,
     /// Wall-clock time of the whole decision, every candidate's plan included (ms; not in
     /// `adjustments.csv`, which is reproducible).
     pub search_ms: f64,
@@ -138,56 +155,108 @@ pub struct PlanContext<'s> {
     pub scenario: &'s Scenario,
 }
 
-/// How a candidate plan is judged: a score (`None`: the plan failed or did not verify on
-/// the 1 ms grid) that accepts the plan at once when it is at most the threshold; when no
-/// candidate is accepted, the lowest score wins if it beats the nominal plan's.
+/// What a decision knows of the state before planning: the DCM `xi` measured at local
+/// time `tau` of the window, its error `error` against the plan the walk was following,
+/// omega (eq. 8), and the CoP a saturated DCM controller would hold (the point of the
+/// current sole nearest `xi`).
 #[derive(Debug, Clone, Copy)]
-pub enum Criterion {
-    /// The plan starts at the state it was asked to (score 0), or starts `error_m` away
-    /// from it (the closest safe plan; score `error_m`). Threshold 0.
-    Capturable,
-    /// For a replan inside the step, whose window starts before the measurement (module
-    /// documentation): the score is the largest axis distance of `dcm`, the DCM predicted
-    /// at the touchdown on `next`, outside the plan's `next` sole (a sole that holds it makes
-    /// the state zero-step capturable there, eq. 4), plus the largest axis distance between
-    /// the plan's DCM at `tau` and the measured one (how far the reference handed to the
-    /// controller is from the measured state). Threshold 0: every candidate is planned and
-    /// the lowest score wins (ties: the fixed candidate order).
-    Touchdown {
-        /// Predicted DCM at the touchdown on `next` (m).
-        dcm: Vector2<f64>,
-        /// Local time of the measurement (s).
-        tau: f64,
-        /// Measured DCM (m).
-        measured: Vector2<f64>,
-    },
+pub struct Prediction {
+    /// Local time of the measurement (s).
+    pub tau: f64,
+    /// omega at the measurement (1/s).
+    pub omega: f64,
+    /// Measured DCM (m).
+    pub xi: Vector2<f64>,
+    /// DCM error against the plan being followed (m).
+    pub error: Vector2<f64>,
+    /// CoP held on the current sole (m).
+    pub cop: Vector2<f64>,
+    /// Measured CoM height and vertical velocity (m, m/s).
+    pub vertical: [f64; 2],
 }
 
-impl Criterion {
-    /// The score of a plan (see [`Criterion`]).
-    pub fn score(&self, p: &CyclePlan) -> Option<f64> {
-        if !p.report.verified {
-            return None;
-        }
-        match *self {
-            Criterion::Capturable => Some(match &p.outcome {
-                Outcome::Planned => 0.0,
-                Outcome::NotCapturable { error_m, .. } => *error_m,
-            }),
-            Criterion::Touchdown { dcm, tau, measured } => {
-                let n = &p.constraints.next;
-                let out = |iv: Interval, v: f64| (iv.min - v).max(v - iv.max).max(0.0);
-                let a = out(n.x_range(), dcm.x).max(out(n.y_range(), dcm.y));
-                let d = p.dcm(tau, &p.eval(tau)) - measured;
-                let b = d.x.abs().max(d.y.abs());
-                let s = a + b;
-                s.is_finite().then_some(s)
-            }
+impl Prediction {
+    /// From the measured state `eta` at `tau` of a window with `constraints`, whose plan
+    /// had the DCM `planned` there.
+    pub fn new(constraints: &Constraints, tau: f64, eta: &Eta, planned: Vector2<f64>) -> Self {
+        let omega = constraints.true_omega(tau, eta);
+        let xi = Vector2::from(vhip::dcm(eta, omega));
+        let sole = &constraints.current;
+        let cop = Vector2::new(
+            xi.x.clamp(sole.x_range().min, sole.x_range().max),
+            xi.y.clamp(sole.y_range().min, sole.y_range().max),
+        );
+        Prediction {
+            tau,
+            omega,
+            xi,
+            error: xi - planned,
+            cop,
+            vertical: [eta[2], eta[5]],
         }
     }
 
-    fn threshold(&self) -> f64 {
-        0.0
+    /// The DCM at a touchdown at local time `touchdown`: the LIP (eq. 9 dynamics
+    /// `d/dt xi = omega (xi - p)`) with the CoP held at [`Prediction::cop`]. A sole that
+    /// holds it makes the state zero-step capturable at touchdown (eq. 4).
+    pub fn touchdown_dcm(&self, touchdown: f64) -> Vector2<f64> {
+        self.cop + (self.xi - self.cop) * (self.omega * (touchdown - self.tau).max(0.0)).exp()
+    }
+
+    /// Where candidates for a touchdown at `touchdown` are ranked from: the nominal
+    /// foothold `nominal` moved by the DCM error grown to the touchdown. With the CoP as
+    /// planned the error of the LIP grows as `d/dt e = omega e` (eq. 9 and
+    /// `ddc = omega^2 (c - p)`), so a foothold moved by the error at touchdown keeps the DCM
+    /// where the plan had it relative to the foot (the DCM-offset rule of step adjustment,
+    /// Khadiv et al. 2016).
+    pub fn target(&self, nominal: Vector3<f64>, touchdown: f64) -> Vector2<f64> {
+        nominal.xy() + self.error * (self.omega * (touchdown - self.tau).max(0.0)).exp()
+    }
+}
+
+/// How a candidate plan is judged: a plan that failed or did not verify on the 1 ms grid
+/// is never chosen; an accepted plan wins at once (candidates in rank order); when none is
+/// accepted, the lowest score wins if it beats the nominal plan's.
+#[derive(Debug, Clone, Copy)]
+pub enum Criterion {
+    /// A cycle replan from the measured state: accepted when the plan starts at it (score
+    /// 0), else scored by how far the closest safe plan starts from it (`error_m`).
+    Capturable,
+    /// A replan inside the step, whose window starts before the measurement (module
+    /// documentation): accepted when the DCM predicted at the plan's touchdown
+    /// ([`Prediction::touchdown_dcm`]) lies on the plan's `next` sole (zero-step capturable
+    /// there, eq. 4). Scored by the largest axis distance of that DCM outside the sole plus
+    /// the largest axis distance between the plan's DCM at `tau` and the measured one (how
+    /// far the reference handed to the controller is from the measured state).
+    Touchdown(Prediction),
+}
+
+impl Criterion {
+    /// The score of a plan (`None`: not a candidate) and whether it is accepted.
+    pub fn judge(&self, p: &CyclePlan) -> Option<(f64, bool)> {
+        if !p.report.verified {
+            return None;
+        }
+        match self {
+            Criterion::Capturable => Some(match &p.outcome {
+                Outcome::Planned => (0.0, true),
+                Outcome::NotCapturable { error_m, .. } => (*error_m, false),
+            }),
+            Criterion::Touchdown(pr) => {
+                let e = p.eval(pr.tau);
+                let vertical =
+                    (e[2] - pr.vertical[0]).abs() + (e[5] - pr.vertical[1]).abs() / pr.omega;
+                if vertical > VERTICAL_MISMATCH_M {
+                    return None;
+                }
+                let td = pr.touchdown_dcm(p.constraints.phases.touchdown());
+                let a = outside_sole(td, &p.constraints.next);
+                let d = p.dcm(pr.tau, &e) - pr.xi;
+                let b = d.x.abs().max(d.y.abs());
+                let s = a + b;
+                s.is_finite().then_some((s, a <= 0.0))
+            }
+        }
     }
 
     fn describe(&self, score: f64) -> String {
@@ -195,15 +264,42 @@ impl Criterion {
             Criterion::Capturable => {
                 format!("the closest safe plan starts {score:.4} m from the measured state")
             }
-            Criterion::Touchdown { .. } => {
-                format!("the DCM predicted at touchdown is {score:.4} m outside the sole")
-            }
+            Criterion::Touchdown(_) => format!(
+                "touchdown DCM outside the sole plus the plan's DCM error at the push: {score:.4} m"
+            ),
         }
     }
 }
 
+/// Largest vertical mismatch `|dc_z| + |d dc_z| / omega` between a replan's state at the
+/// push time and the measured one for the replan to be a candidate (m). The re-anchored
+/// start corrects the horizontal state only; a plan with another step time compresses the
+/// height profile of a step up or down, and a height reference that jumps at the push time
+/// asks for a vertical acceleration the tracking cannot give before the touchdown (the
+/// height limits, eq. 23, then fail). The scheduled timing's replans stay within 1e-3 m.
+const VERTICAL_MISMATCH_M: f64 = 5e-3;
+
 /// Scores below the nominal plan's by less than this do not move a foot (m).
 const MIN_GAIN_M: f64 = 1e-3;
+
+/// Largest axis distance of `dcm` outside the (bounding box of the) sole `foot` (m); 0 on it.
+fn outside_sole(dcm: Vector2<f64>, foot: &Foot) -> f64 {
+    let out = |iv: Interval, v: f64| (iv.min - v).max(v - iv.max).max(0.0);
+    out(foot.x_range(), dcm.x).max(out(foot.y_range(), dcm.y))
+}
+
+/// Order candidate footholds best first without planning them: by horizontal distance
+/// from `target` ([`Prediction::target`]; the nominal foothold without a prediction); ties
+/// by x, then y (a fixed order).
+pub fn rank(cands: &mut [Vector3<f64>], target: Vector2<f64>) {
+    let key = |p: &Vector3<f64>| (p.xy() - target).norm();
+    cands.sort_by(|a, b| {
+        key(a)
+            .total_cmp(&key(b))
+            .then(a.x.total_cmp(&b.x))
+            .then(a.y.total_cmp(&b.y))
+    });
+}
 
 /// The candidate footholds for `footholds[k + 2]` (the `next` of window `k`, made from
 /// the support `footholds[k + 1]`), nominal one excluded: a grid of spacing `grid_m` over
@@ -211,8 +307,7 @@ const MIN_GAIN_M: f64 = 1e-3;
 /// a left support; turned with the support foot's heading), with the nominal heading, at
 /// the height of the stepping region that holds the sole (the nominal
 /// height without regions), kept when both steps of the window are within reach
-/// ([`check_reach`]); ordered by horizontal distance from the nominal foothold, then by x,
-/// then by y (a fixed order).
+/// ([`check_reach`]); in grid order (x, then y; [`rank`] orders them).
 pub fn candidates(
     robot: &Robot,
     footholds: &[Foothold],
@@ -235,19 +330,13 @@ pub fn candidates(
     for lx in grid(robot.step_length_m) {
         for ly in grid(robot.step_width(cur.side)) {
             let xy = Vector2::new(c.x + lx * ax[0] + ly * ay[0], c.y + lx * ax[1] + ly * ay[1]);
-            let sole = |z: f64| Foot {
-                center: Vector3::new(xy.x, xy.y, z),
-                rect_x: robot.foot_x_m,
-                rect_y: robot.foot_y(nom.side),
-                yaw: nom.yaw,
-            };
             let z = if settings.regions.is_empty() {
                 Some(n.z)
             } else {
                 settings
                     .regions
                     .iter()
-                    .find(|r| r.holds_sole(&sole(r.z_m)))
+                    .find(|r| r.holds_sole(&sole_at(robot, nom, Vector3::new(xy.x, xy.y, r.z_m))))
                     .map(|r| r.z_m)
             };
             let Some(z) = z else { continue };
@@ -264,27 +353,62 @@ pub fn candidates(
             }
         }
     }
-    let key = |p: &Vector3<f64>| (p.xy() - n.xy()).norm();
-    out.sort_by(|a, b| {
-        key(a)
-            .total_cmp(&key(b))
-            .then(a.x.total_cmp(&b.x))
-            .then(a.y.total_cmp(&b.y))
-    });
     out
+}
+
+/// The sole of foothold `f` (its side and heading) moved to `p`.
+fn sole_at(robot: &Robot, f: &Foothold, p: Vector3<f64>) -> Foot {
+    Foot {
+        center: p,
+        rect_x: robot.foot_x_m,
+        rect_y: robot.foot_y(f.side),
+        yaw: f.yaw,
+    }
 }
 
 fn arr(p: Vector3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
 }
 
-/// Plan window `k` on `footholds` from `state`; when the plan on the nominal `next`
-/// foothold is not accepted by `criterion`, search the [`candidates`]: the first accepted
-/// plan wins, else the best-scoring one if it beats the nominal plan, and
-/// `footholds[k + 2]` moves there. Every search is recorded in `recovery` (trigger
-/// `trigger`, walk time `time_s`). When nothing beats the nominal foothold it stays (the
-/// walk then executes the closest safe plan or the previous plan, and reports the fall it
-/// cannot avoid).
+/// The step timings a decision may give the step onto `footholds[k + 2]`: the scheduled
+/// one first, then [`StepAdjustSettings::step_times_s`] (with the scheduled DS ratio) in
+/// file order; with a replan inside the step (`after` = its `tau`) only those whose
+/// touchdown is still ahead.
+fn timings(
+    robot: &Robot,
+    scheduled: StepTiming,
+    settings: &StepAdjustSettings,
+    after: Option<f64>,
+) -> Vec<StepTiming> {
+    let mut out = vec![scheduled];
+    for &t in &settings.step_times_s {
+        let timing = StepTiming {
+            step_time_s: t,
+            double_support_ratio: scheduled.double_support_ratio,
+        };
+        let td = PhaseTimes::of(&timing.apply(robot)).touchdown();
+        if !out.contains(&timing) && after.is_none_or(|tau| td > tau + 2.0 * TICK_S) {
+            out.push(timing);
+        }
+    }
+    out
+}
+
+/// Plan window `k` on `footholds` from `state` and decide its `next` foothold
+/// `footholds[k + 2]` (position and, with [`StepAdjustSettings::step_times_s`], the
+/// duration of the step onto it):
+/// - a cycle replan ([`Criterion::Capturable`]) plans the nominal foothold first and keeps
+///   it when the plan starts at the state (so a walk without a push is unchanged);
+/// - otherwise, for each step timing ([`timings`]: the scheduled one first), the
+///   [`candidates`] (with a replan inside the step, the nominal one among them) are ranked
+///   without planning ([`rank`], from [`Prediction::target`] at that timing's touchdown)
+///   and the best [`StepAdjustSettings::max_plans`] are planned. The first accepted plan
+///   wins; when none is, the best-scoring one if it beats the nominal plan's score (when
+///   that was planned). `footholds[k + 2]` moves there.
+///
+/// Every decision is recorded in `recovery` (trigger `trigger`, walk time `time_s`). When
+/// nothing beats the nominal foothold it stays (the walk then executes the closest safe
+/// plan or the previous plan, and reports the fall it cannot avoid).
 #[allow(clippy::too_many_arguments)]
 pub fn plan_adjusted(
     ctx: &PlanContext<'_>,
@@ -300,6 +424,7 @@ pub fn plan_adjusted(
     recovery: &mut Recovery,
 ) -> Result<CyclePlan, CycleFailure> {
     let sc = ctx.scenario;
+    let settings = &sc.step_adjustment;
     let plan = |f: &[Foothold]| {
         plan_cycle(
             ctx.generators,
@@ -313,94 +438,227 @@ pub fn plan_adjusted(
             final_plan,
         )
     };
-    let thr = criterion.threshold();
     let t0 = std::time::Instant::now();
-    let nominal = plan(footholds);
-    let nominal_score = nominal.as_ref().ok().and_then(|p| criterion.score(p));
-    if nominal_score.is_some_and(|s| s <= thr) || footholds.len() < k + 3 {
-        return nominal;
-    }
-    let original = footholds[k + 2];
-    let why = match (&nominal, nominal_score) {
-        (Ok(_), Some(s)) => format!("nominal foothold: {}", criterion.describe(s)),
-        (Ok(_), None) => "the nominal plan did not verify".to_string(),
-        (Err(f), _) => format!("the nominal plan failed: {}", f.error),
+    let (nominal, prediction) = match criterion {
+        Criterion::Capturable => {
+            let nominal = plan(footholds);
+            let judged = nominal.as_ref().ok().and_then(|p| criterion.judge(p));
+            if judged.is_some_and(|(_, ok)| ok) || footholds.len() < k + 3 {
+                return nominal;
+            }
+            // The closest safe plan's start against the state asked for.
+            let prediction = match (&nominal, state) {
+                (Ok(p), Some(s)) => {
+                    let e0 = p.eval(0.0);
+                    Some(Prediction::new(&p.constraints, 0.0, &s, p.dcm(0.0, &e0)))
+                }
+                _ => None,
+            };
+            (Some((nominal, judged.map(|j| j.0))), prediction)
+        }
+        Criterion::Touchdown(pr) => {
+            if footholds.len() < k + 3 {
+                return plan(footholds);
+            }
+            (None, Some(pr))
+        }
     };
-    let cands = candidates(&sc.robot, footholds, k, &sc.step_adjustment);
-    let mut best: Option<(f64, Vector3<f64>, CyclePlan)> = None;
-    let mut tried = 1;
-    for p in &cands {
-        tried += 1;
-        footholds[k + 2].position = arr(*p);
-        let Ok(plan) = plan(footholds) else { continue };
-        let Some(score) = criterion.score(&plan) else {
-            continue;
+    let original = footholds[k + 2];
+    let mut cands = candidates(&sc.robot, footholds, k, settings);
+    if nominal.is_none() {
+        cands.push(original.pos());
+    }
+    let after = match criterion {
+        Criterion::Touchdown(pr) => Some(pr.tau),
+        Criterion::Capturable => None,
+    };
+    let options = timings(&sc.robot, original.timing, settings, after);
+    let mut best: Option<(f64, bool, Foothold, CyclePlan)> = None;
+    let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
+    let mut tried = usize::from(nominal.is_some());
+    'timings: for timing in &options {
+        let target = match prediction {
+            Some(pr) => {
+                let td = PhaseTimes::of(&timing.apply(&sc.robot)).touchdown();
+                pr.target(original.pos(), td)
+            }
+            None => original.pos().xy(),
         };
-        if score <= thr {
-            best = Some((score, *p, plan));
-            break;
-        }
-        if best.as_ref().is_none_or(|b| score < b.0) {
-            best = Some((score, *p, plan));
+        rank(&mut cands, target);
+        for p in cands.iter().take(settings.max_plans.max(1)) {
+            tried += 1;
+            let mut f = original;
+            f.position = arr(*p);
+            f.timing = *timing;
+            footholds[k + 2] = f;
+            let planned = plan(footholds);
+            let Some((score, ok)) = planned.as_ref().ok().and_then(|q| criterion.judge(q)) else {
+                continue;
+            };
+            let Ok(planned) = planned else { continue };
+            if f == original {
+                nominal_score = Some(score);
+            }
+            if ok {
+                best = Some((score, true, f, planned));
+                break 'timings;
+            }
+            if best.as_ref().is_none_or(|b| score < b.0) {
+                best = Some((score, false, f, planned));
+            }
         }
     }
+    footholds[k + 2] = original;
+    let with_nominal = usize::from(nominal.is_some());
+    let ranked = cands.len() + with_nominal;
+    let why = match &nominal {
+        Some((Ok(_), Some(s))) => format!("nominal foothold: {}", criterion.describe(*s)),
+        Some((Ok(_), None)) => "the nominal plan did not verify".to_string(),
+        Some((Err(f), _)) => format!("the nominal plan failed: {}", f.error),
+        None => "push detected".to_string(),
+    };
     let gain = |s: f64| nominal_score.is_none_or(|n| s < n - MIN_GAIN_M);
+    let where_ = if settings.regions.is_empty() {
+        ""
+    } else {
+        " and inside the stepping regions"
+    };
+    let record = |adjusted: Option<Foothold>, tried: usize, reason: String| StepAdjustment {
+        cycle: k,
+        time_s,
+        trigger: trigger.into(),
+        foothold: k + 2,
+        original: original.position,
+        adjusted: adjusted.map(|f| f.position),
+        original_step_time_s: original.timing.step_time_s,
+        step_time_s: adjusted.unwrap_or(original).timing.step_time_s,
+        candidates: tried,
+        ranked,
+        search_ms: t0.elapsed().as_secs_f64() * 1e3,
+        reason,
+    };
     match best {
-        Some((score, p, plan)) if score <= thr || gain(score) => {
-            footholds[k + 2].position = arr(p);
-            recovery.adjustments.push(StepAdjustment {
-                cycle: k,
-                time_s,
-                trigger: trigger.into(),
-                foothold: k + 2,
-                original: original.position,
-                adjusted: Some(arr(p)),
-                candidates: tried,
-                search_ms: t0.elapsed().as_secs_f64() * 1e3,
-                reason: format!(
-                    "{why}; moved {:.3} m to the {} ({})",
-                    (p - original.pos()).norm(),
-                    if score <= thr {
-                        "nearest accepted foothold"
-                    } else {
-                        "best foothold, none accepted"
-                    },
+        Some((score, ok, f, plan)) if (ok || gain(score)) && f != original => {
+            footholds[k + 2] = f;
+            let moved = (f.pos() - original.pos()).norm();
+            let timing = if f.timing == original.timing {
+                String::new()
+            } else {
+                format!(
+                    ", step time {} s instead of {} s",
+                    f.timing.step_time_s, original.timing.step_time_s
+                )
+            };
+            let reason = format!(
+                "{why}; moved {moved:.3} m{timing} to the {} ({})",
+                if ok {
+                    "best-ranked accepted foothold"
+                } else {
+                    "best-scoring planned foothold"
+                },
+                criterion.describe(score)
+            );
+            recovery.adjustments.push(record(Some(f), tried, reason));
+            Ok(plan)
+        }
+        Some((score, _, _, plan)) if nominal.is_none() && nominal_score.is_some() => {
+            // A replan inside the step whose nominal foothold planned best: kept.
+            let reason = if cands.len() == 1 {
+                format!(
+                    "{why}; no other candidate foothold within reach{where_}: the nominal one is kept ({})",
                     criterion.describe(score)
-                ),
-            });
+                )
+            } else {
+                format!(
+                    "{why}; the nominal foothold scores best ({})",
+                    criterion.describe(score)
+                )
+            };
+            recovery.adjustments.push(record(None, tried, reason));
             Ok(plan)
         }
         _ => {
-            footholds[k + 2] = original;
-            recovery.adjustments.push(StepAdjustment {
-                cycle: k,
-                time_s,
-                trigger: trigger.into(),
-                foothold: k + 2,
-                original: original.position,
-                adjusted: None,
-                candidates: tried,
-                search_ms: t0.elapsed().as_secs_f64() * 1e3,
-                reason: format!(
-                    "{why}; none of the {} candidate footholds within reach{} does better",
-                    cands.len(),
-                    if sc.step_adjustment.regions.is_empty() {
-                        ""
-                    } else {
-                        " and inside the stepping regions"
-                    }
-                ),
-            });
-            nominal
+            let reason = format!(
+                "{why}; none of the {} planned of {} candidate footholds within reach{where_}{} does better",
+                tried - with_nominal,
+                cands.len(),
+                if options.len() > 1 {
+                    format!(" (over {} step times)", options.len())
+                } else {
+                    String::new()
+                }
+            );
+            let (fallback, tried) = match nominal {
+                Some((n, _)) => (n, tried),
+                None => (plan(footholds), tried + 1),
+            };
+            recovery.adjustments.push(record(None, tried, reason));
+            fallback
         }
     }
 }
 
-/// Push detection and the replan inside the step: when the measured state `measured` at
-/// the active plan's local time `tau` has a DCM outside the band around the plan's, and the
-/// window's `next` foothold is still ahead (before its touchdown, not during a final hold),
-/// replan the window from the re-anchored start state (module documentation) with
-/// [`plan_adjusted`]. At most once per window.
+/// A push detected inside the step ([`detect_push`]): what the replan of the window starts
+/// from and how its candidates are judged.
+#[derive(Debug, Clone, Copy)]
+pub struct PushReplan {
+    /// Local time of the measurement in the active window (s).
+    pub tau: f64,
+    /// The re-anchored start state of the window (module documentation).
+    pub start: Eta,
+    /// The criterion of the decision ([`Criterion::Touchdown`]).
+    pub criterion: Criterion,
+    /// Walk time of the measurement (s).
+    pub time_s: f64,
+}
+
+/// Push detection: when the measured state `measured` at the active plan's local time
+/// `tau` (tick `tick`) has a DCM outside the band around the plan's, and the window's
+/// `next` foothold is still ahead (before its touchdown), the replan of the window: the
+/// re-anchored start (module documentation) and the touchdown criterion. `None` without a
+/// push.
+pub fn detect_push(
+    settings: &StepAdjustSettings,
+    active: &CyclePlan,
+    tick: u64,
+    measured: &Eta,
+) -> Option<PushReplan> {
+    if tick < active.start_tick {
+        return None;
+    }
+    let tau_ticks = tick - active.start_tick;
+    let tau = tau_ticks as f64 * TICK_S;
+    if tau_ticks == 0 || tau >= active.constraints.phases.touchdown() {
+        return None;
+    }
+    let planned = active.eval(tau);
+    let prediction = Prediction::new(
+        &active.constraints,
+        tau,
+        measured,
+        active.dcm(tau, &planned),
+    );
+    let err = prediction.error;
+    let band = settings.dcm_band_m;
+    if !(err.x.abs() > band || err.y.abs() > band) || !err.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    // The DCM error at the window's start that grows into `err` at tau (d/dt e = omega e).
+    let omega = active.constraints.true_omega(tau, &planned);
+    let mut start = active.eval(0.0);
+    let gain = omega * (-omega * tau).exp();
+    start[3] += gain * err.x;
+    start[4] += gain * err.y;
+    Some(PushReplan {
+        tau,
+        start,
+        criterion: Criterion::Touchdown(prediction),
+        time_s: active.start_s + tau,
+    })
+}
+
+/// The replan inside the step: on a push detected by [`detect_push`], replan the active
+/// window from the re-anchored start with [`plan_adjusted`]. At most once per window.
 pub fn replan_in_step(
     ctx: &PlanContext<'_>,
     footholds: &mut [Foothold],
@@ -409,56 +667,22 @@ pub fn replan_in_step(
     measured: &Eta,
     recovery: &mut Recovery,
 ) -> Option<CyclePlan> {
-    let settings = &ctx.scenario.step_adjustment;
-    if recovery.replanned_window == Some(active.start_tick) || tick < active.start_tick {
+    if recovery.replanned_window == Some(active.start_tick) {
         return None;
     }
-    let tau_ticks = tick - active.start_tick;
-    let tau = tau_ticks as f64 * super::scenario::TICK_S;
-    if tau_ticks == 0 || tau >= active.constraints.phases.touchdown() {
-        return None;
-    }
-    let planned = active.eval(tau);
-    let (xi_plan, xi_meas) = (active.dcm(tau, &planned), active.dcm(tau, measured));
-    let err = xi_meas - xi_plan;
-    let band = settings.dcm_band_m;
-    if !(err.x.abs() > band || err.y.abs() > band) || !err.iter().all(|v| v.is_finite()) {
-        return None;
-    }
+    let push = detect_push(&ctx.scenario.step_adjustment, active, tick, measured)?;
     recovery.replanned_window = Some(active.start_tick);
-    // The DCM at the touchdown on `next` (LIP, eq. 9 dynamics d/dt xi = omega (xi - p)),
-    // with the CoP held at the point of the support sole nearest the measured DCM, where a
-    // saturated DCM controller puts it.
-    let sole = &active.constraints.current;
-    let omega_m = active.constraints.true_omega(tau, measured);
-    let grow = (omega_m * (active.constraints.phases.touchdown() - tau)).exp();
-    let cop = Vector2::new(
-        xi_meas.x.clamp(sole.x_range().min, sole.x_range().max),
-        xi_meas.y.clamp(sole.y_range().min, sole.y_range().max),
-    );
-    let xi_td = cop + (xi_meas - cop) * grow;
-    // The DCM error at the window's start that grows into `err` at tau (d/dt e = omega e).
-    let omega = active.constraints.true_omega(tau, &planned);
-    let mut start = active.eval(0.0);
-    let gain = omega * (-omega * tau).exp();
-    start[3] += gain * err.x;
-    start[4] += gain * err.y;
-    let time_s = active.start_s + tau;
     plan_adjusted(
         ctx,
         footholds,
         active.cycle,
-        Some(start),
+        Some(push.start),
         active.start_s,
         active.start_tick,
         active.final_plan,
-        Criterion::Touchdown {
-            dcm: xi_td,
-            tau,
-            measured: xi_meas,
-        },
+        push.criterion,
         "push_detected",
-        time_s,
+        push.time_s,
         recovery,
     )
     .ok()

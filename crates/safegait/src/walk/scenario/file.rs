@@ -46,6 +46,8 @@ pub(super) struct StepAdjustTable {
     pub(super) enabled: Option<bool>,
     pub(super) dcm_band_m: Option<f64>,
     pub(super) grid_m: Option<f64>,
+    pub(super) max_plans: Option<usize>,
+    pub(super) step_times_s: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -259,12 +259,26 @@ impl Scenario {
         }
     }
 
-    /// The distinct step timings of the walk, in order of first use by a plan.
+    /// The distinct step timings of the walk, in order of first use by a plan, then those
+    /// push recovery may give a step (`[step_adjustment] step_times_s`, with each DS ratio
+    /// of the walk).
     pub fn timings(&self) -> Vec<StepTiming> {
         let mut out: Vec<StepTiming> = Vec::new();
         for f in self.footholds.iter().skip(2) {
             if !out.contains(&f.timing) {
                 out.push(f.timing);
+            }
+        }
+        let ratios: Vec<f64> = out.iter().map(|t| t.double_support_ratio).collect();
+        for &step_time_s in &self.step_adjustment.step_times_s {
+            for &double_support_ratio in &ratios {
+                let t = StepTiming {
+                    step_time_s,
+                    double_support_ratio,
+                };
+                if !out.contains(&t) {
+                    out.push(t);
+                }
             }
         }
         out

@@ -7,8 +7,10 @@ use crate::model::robot::{Interval, Robot};
 
 use super::super::footsteps::Foothold;
 use super::super::step_adjust::{StepAdjustSettings, SteppingRegion};
-use super::file::{Loc, ScenarioFile, ranged};
-use crate::model::limits::{COORDINATE_RANGE_M, DCM_BAND_RANGE_M, GRID_RANGE_M};
+use super::file::{Loc, ScenarioFile, counted, ranged};
+use crate::model::limits::{
+    COORDINATE_RANGE_M, DCM_BAND_RANGE_M, GRID_RANGE_M, MAX_PLANS, STEP_TIME_RANGE_S,
+};
 
 /// Height difference below which a foothold stands on a region's surface (m).
 const ON_SURFACE_M: f64 = 1e-6;
@@ -120,6 +122,32 @@ pub(super) fn step_adjustment(
                 "the candidate grid spacing",
             )?,
             None => d.grid_m,
+        },
+        max_plans: match t.max_plans {
+            Some(n) => counted(
+                loc,
+                (table, None, "max_plans"),
+                n,
+                MAX_PLANS,
+                "the candidate footholds planned per decision",
+            )?,
+            None => d.max_plans,
+        },
+        step_times_s: match &t.step_times_s {
+            Some(v) => v
+                .iter()
+                .map(|&x| {
+                    ranged(
+                        loc,
+                        (table, None, "step_times_s"),
+                        x,
+                        STEP_TIME_RANGE_S,
+                        "s",
+                        "a step duration",
+                    )
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+            None => d.step_times_s,
         },
         regions,
     })
