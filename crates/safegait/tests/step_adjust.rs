@@ -247,11 +247,13 @@ mod step_adjust {
     fn the_touchdown_prediction_and_target_follow_the_lip_integrated_numerically() {
         let mut rng = Rng::new(5);
         for _ in 0..50 {
+            let error = Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1));
             let p = Prediction {
                 tau: rng.uniform_in(0.0, 0.4),
                 omega: rng.uniform_in(3.0, 5.0),
                 xi: Vector2::new(rng.uniform_in(-0.3, 0.3), rng.uniform_in(-0.3, 0.3)),
-                error: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
+                error,
+                excess: 0.5 * error,
                 cop: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
                 vertical: [0.6, 0.0],
             };
@@ -263,6 +265,12 @@ mod step_adjust {
             let nominal = Vector3::new(rng.uniform_in(-1.0, 1.0), rng.uniform_in(-1.0, 1.0), 0.2);
             let e = rk4(p.error, td - p.tau, |x| p.omega * x);
             assert!((p.target(nominal, td) - (nominal.xy() + e)).norm() < 1e-9);
+            // An error the CoP can hold moves no foot.
+            let held = Prediction {
+                excess: Vector2::zeros(),
+                ..p
+            };
+            assert_eq!(held.target(nominal, td), nominal.xy());
             // A touchdown already past predicts the measured DCM itself.
             assert!((p.touchdown_dcm(p.tau - 0.1) - p.xi).norm() < 1e-15);
         }
@@ -299,6 +307,30 @@ mod step_adjust {
             let moved = first.adjusted.expect("the 44 N s push needs a moved foot");
             assert!(moved[0] > first.original[0], "{first:?}");
         }
+    }
+
+    #[test]
+    fn a_push_the_sole_can_hold_is_detected_but_moves_no_foot() {
+        // 6 N s on 60 kg: a DCM error of about 2.5 cm, past the 2 cm band, well inside
+        // half the room the stance sole leaves the plan's CoP.
+        let push = PUSH_44.replace("44.0", "6.0");
+        let sc = stairs_with(&push);
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped);
+        assert!(
+            s.step_adjustments
+                .iter()
+                .any(|a| a.trigger == "push_detected"),
+            "{:?}",
+            s.step_adjustments
+        );
+        assert!(
+            s.step_adjustments.iter().all(|a| a.adjusted.is_none()),
+            "{:?}",
+            s.step_adjustments
+        );
     }
 
     #[test]

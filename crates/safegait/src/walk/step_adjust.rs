@@ -169,6 +169,9 @@ pub struct Prediction {
     pub xi: Vector2<f64>,
     /// DCM error against the plan being followed (m).
     pub error: Vector2<f64>,
+    /// The part of `error` beyond half the room the current sole leaves the plan's CoP,
+    /// per axis (m; [`Prediction::new`]): zero when the CoP can hold the error.
+    pub excess: Vector2<f64>,
     /// CoP held on the current sole (m).
     pub cop: Vector2<f64>,
     /// Measured CoM height and vertical velocity (m, m/s).
@@ -177,20 +180,43 @@ pub struct Prediction {
 
 impl Prediction {
     /// From the measured state `eta` at `tau` of a window with `constraints`, whose plan
-    /// had the DCM `planned` there.
-    pub fn new(constraints: &Constraints, tau: f64, eta: &Eta, planned: Vector2<f64>) -> Self {
+    /// had the DCM `planned` and the CoP `planned_cop` there.
+    pub fn new(
+        constraints: &Constraints,
+        tau: f64,
+        eta: &Eta,
+        planned: Vector2<f64>,
+        planned_cop: Vector2<f64>,
+    ) -> Self {
         let omega = constraints.true_omega(tau, eta);
         let xi = Vector2::from(vhip::dcm(eta, omega));
         let sole = &constraints.current;
+        let ranges = [sole.x_range(), sole.y_range()];
         let cop = Vector2::new(
-            xi.x.clamp(sole.x_range().min, sole.x_range().max),
-            xi.y.clamp(sole.y_range().min, sole.y_range().max),
+            xi.x.clamp(ranges[0].min, ranges[0].max),
+            xi.y.clamp(ranges[1].min, ranges[1].max),
         );
+        // The part of the error the CoP cannot hold: with the CoP moved by `dp` from the
+        // plan's, `d/dt e = omega (e - dp)`, so an error up to the room between the plan's
+        // CoP and the sole's edge (in its direction) stops growing. Half the room counts:
+        // the plan's own CoP moves along the sole during the step and takes the rest.
+        let error = xi - planned;
+        let mut excess = Vector2::zeros();
+        for axis in 0..2 {
+            let e = error[axis];
+            let room = if e > 0.0 {
+                ranges[axis].max - planned_cop[axis]
+            } else {
+                planned_cop[axis] - ranges[axis].min
+            };
+            excess[axis] = e.signum() * (e.abs() - 0.5 * room.max(0.0)).max(0.0);
+        }
         Prediction {
             tau,
             omega,
             xi,
-            error: xi - planned,
+            error,
+            excess,
             cop,
             vertical: [eta[2], eta[5]],
         }
@@ -203,13 +229,17 @@ impl Prediction {
         self.cop + (self.xi - self.cop) * (self.omega * (touchdown - self.tau).max(0.0)).exp()
     }
 
-    /// Where candidates for a touchdown at `touchdown` are ranked from: the nominal
-    /// foothold `nominal` moved by the DCM error grown to the touchdown. With the CoP as
-    /// planned the error of the LIP grows as `d/dt e = omega e` (eq. 9 and
-    /// `ddc = omega^2 (c - p)`), so a foothold moved by the error at touchdown keeps the DCM
-    /// where the plan had it relative to the foot (the DCM-offset rule of step adjustment,
-    /// Khadiv et al. 2016).
+    /// Where candidates for a touchdown at `touchdown` are ranked from. When the CoP can
+    /// hold the error ([`Prediction::excess`] zero), the nominal foothold `nominal` itself:
+    /// a small push moves no foot. Otherwise the nominal foothold moved by the DCM error
+    /// grown to the touchdown. With the CoP as planned the error of the LIP grows as
+    /// `d/dt e = omega e` (eq. 9 and `ddc = omega^2 (c - p)`), so a foothold moved by the
+    /// error at touchdown keeps the DCM where the plan had it relative to the foot (the
+    /// DCM-offset rule of step adjustment, Khadiv et al. 2016).
     pub fn target(&self, nominal: Vector3<f64>, touchdown: f64) -> Vector2<f64> {
+        if self.excess == Vector2::zeros() {
+            return nominal.xy();
+        }
         nominal.xy() + self.error * (self.omega * (touchdown - self.tau).max(0.0)).exp()
     }
 }
@@ -450,7 +480,13 @@ pub fn plan_adjusted(
             let prediction = match (&nominal, state) {
                 (Ok(p), Some(s)) => {
                     let e0 = p.eval(0.0);
-                    Some(Prediction::new(&p.constraints, 0.0, &s, p.dcm(0.0, &e0)))
+                    Some(Prediction::new(
+                        &p.constraints,
+                        0.0,
+                        &s,
+                        p.dcm(0.0, &e0),
+                        p.cop(0.0, &e0),
+                    ))
                 }
                 _ => None,
             };
@@ -637,6 +673,7 @@ pub fn detect_push(
         tau,
         measured,
         active.dcm(tau, &planned),
+        active.cop(tau, &planned),
     );
     let err = prediction.error;
     let band = settings.dcm_band_m;
