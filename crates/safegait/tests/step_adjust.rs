@@ -334,6 +334,46 @@ mod step_adjust {
     }
 
     #[test]
+    fn a_shorter_step_time_is_used_verified_and_recorded_when_it_helps() {
+        // coman-push pushed forward with 18 N s at 4.4 s: the cycle replan at 4.8 s finds
+        // no capturable foothold at the scheduled 0.8 s and takes a 0.5 s step.
+        let text = safegait::walk::scenario::builtin_text("coman-push").expect("text");
+        let cut = text.find("[[push]]").expect("coman-push has a push");
+        let file = format!(
+            "{}\n[step_adjustment]\nstep_times_s = [0.5]\n\n[[push]]\ntime_s = 4.4\nimpulse_Ns = 18.0\ndirection = \"forward\"\n",
+            &text[..cut]
+        );
+        let sc = Scenario::from_toml_str(&file, Path::new("t.toml"), None, &Overrides::default())
+            .expect("scenario");
+        assert_eq!(sc.step_adjustment.step_times_s, vec![0.5]);
+        // One more skill: the scheduled timing and the 0.5 s one.
+        assert!(sc.timings().iter().any(|t| t.step_time_s == 0.5));
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        let timed: Vec<_> = s
+            .step_adjustments
+            .iter()
+            .filter(|a| a.step_time_s != a.original_step_time_s)
+            .collect();
+        assert!(!timed.is_empty(), "{:?}", s.step_adjustments);
+        for a in &timed {
+            assert_eq!(a.step_time_s, 0.5);
+            assert!(a.adjusted.is_some());
+            // The plan of that cycle runs with the new step time and is verified.
+            let p = s
+                .plan_details
+                .iter()
+                .rev()
+                .find(|p| p.cycle == a.cycle)
+                .expect("the decided plan");
+            assert_eq!(p.step_time_s, 0.5);
+            assert_eq!(p.violation_max_dense, 0.0);
+        }
+    }
+
+    #[test]
     fn walks_without_a_push_are_the_same_with_and_without_the_feature() {
         for name in ["stairs", "stone"] {
             let sc = Scenario::resolve(name, &Overrides::default()).expect("scenario");
