@@ -15,23 +15,27 @@
 //!   unchanged) this is the DCM error at the window's start that grows into the measured
 //!   one at `tau`.
 //! - **Step adjustment.** A plan whose `next` foothold is not capturable (the planner
-//!   projected the start state, or failed, or did not verify) is replaced by a search over
-//!   candidate footholds ([`candidates`]): a grid over the robot's reach from the support
-//!   foot, each candidate on allowed ground ([`SteppingRegion`]) and within reach
-//!   (`check_reach`, both steps of the window), ordered by distance from the nominal
-//!   foothold; every candidate is planned by the walk's own generator (so it is verified
-//!   on the 1 ms grid against the rows of the footholds actually used) and scored by a
-//!   [`Criterion`]; a plan that does not verify is never chosen. The next window does
-//!   the same for its own `next` foothold, so a push that one step cannot absorb is
-//!   recovered in two or three adjusted steps.
+//!   projected the start state, or failed, or did not verify), and every replan inside the
+//!   step, decides that foothold anew ([`plan_adjusted`]). The [`candidates`] (a grid over
+//!   the robot's reach from the support foot, each on allowed ground, [`SteppingRegion`],
+//!   and within reach, `check_reach`, for both steps of the window) are ranked without
+//!   planning ([`rank`]) by their distance from the nominal foothold moved by the DCM error
+//!   grown to touchdown ([`Prediction::target`]; the nominal foothold itself when the sole
+//!   can hold the error). Only the best [`StepAdjustSettings::max_plans`] are planned by
+//!   the walk's own generator (so each is verified on the 1 ms grid against the rows of
+//!   the footholds actually used) and judged by a [`Criterion`]; a plan that does not
+//!   verify is never chosen. Optionally other step durations are tried too
+//!   ([`StepAdjustSettings::step_times_s`]). The next window does the same for its own
+//!   `next` foothold, so a push that one step cannot absorb is recovered in two or three
+//!   adjusted steps.
 //!
 //! A search, not footholds as QP variables: the one- and zero-step rows are linear in the
 //! foothold, but the support polygons, the support height of omega (eq. 8), the phase
 //! structure of the CoP rows and the frame the skill is expressed in all depend on it, and
 //! the planner's per-skill factorisation and row scans assume fixed footholds. A search
-//! reuses the planner unchanged (one verifier, the same rows), is deterministic (fixed
-//! candidate order) and costs one plan per candidate (a few ms from a pushed state),
-//! paid only when the nominal foothold fails.
+//! reuses the planner unchanged (one verifier, the same rows) and is deterministic (fixed
+//! candidate order). Ranked, it costs one plan per decision by default, paid only after a
+//! push; planning every grid point cost 0.26-1.1 s per decision.
 
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
@@ -429,9 +433,9 @@ fn timings(
 /// duration of the step onto it):
 /// - a cycle replan ([`Criterion::Capturable`]) plans the nominal foothold first and keeps
 ///   it when the plan starts at the state (so a walk without a push is unchanged);
-/// - otherwise, for each step timing ([`timings`]: the scheduled one first), the
-///   [`candidates`] (with a replan inside the step, the nominal one among them) are ranked
-///   without planning ([`rank`], from [`Prediction::target`] at that timing's touchdown)
+/// - otherwise, for each step timing (the scheduled one first, then
+///   [`StepAdjustSettings::step_times_s`]), the [`candidates`] (with a replan inside the
+///   step, the nominal one among them) are ranked without planning ([`rank`], from [`Prediction::target`] at that timing's touchdown)
 ///   and the best [`StepAdjustSettings::max_plans`] are planned. The first accepted plan
 ///   wins; when none is, the best-scoring one if it beats the nominal plan's score (when
 ///   that was planned). `footholds[k + 2]` moves there.
