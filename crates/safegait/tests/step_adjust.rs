@@ -333,18 +333,29 @@ mod step_adjust {
         );
     }
 
+    /// coman-push with `extra` added and its own push replaced by one of `impulse_ns` at
+    /// `time_s` toward `direction`.
+    fn coman_push_with(extra: &str, time_s: f64, impulse_ns: f64, direction: &str) -> Scenario {
+        let text = safegait::walk::scenario::builtin_text("coman-push").expect("text");
+        let cut = text.find("[[push]]").expect("coman-push has a push");
+        let file = format!(
+            "{}\n{extra}\n[[push]]\ntime_s = {time_s}\nimpulse_Ns = {impulse_ns}\ndirection = \"{direction}\"\n",
+            &text[..cut]
+        );
+        Scenario::from_toml_str(&file, Path::new("t.toml"), None, &Overrides::default())
+            .expect("scenario")
+    }
+
     #[test]
     fn a_shorter_step_time_is_used_verified_and_recorded_when_it_helps() {
         // coman-push pushed forward with 18 N s at 4.4 s: the cycle replan at 4.8 s finds
         // no capturable foothold at the scheduled 0.8 s and takes a 0.5 s step.
-        let text = safegait::walk::scenario::builtin_text("coman-push").expect("text");
-        let cut = text.find("[[push]]").expect("coman-push has a push");
-        let file = format!(
-            "{}\n[step_adjustment]\nstep_times_s = [0.5]\n\n[[push]]\ntime_s = 4.4\nimpulse_Ns = 18.0\ndirection = \"forward\"\n",
-            &text[..cut]
+        let sc = coman_push_with(
+            "[step_adjustment]\nstep_times_s = [0.5]\n",
+            4.4,
+            18.0,
+            "forward",
         );
-        let sc = Scenario::from_toml_str(&file, Path::new("t.toml"), None, &Overrides::default())
-            .expect("scenario");
         assert_eq!(sc.step_adjustment.step_times_s, vec![0.5]);
         // One more skill: the scheduled timing and the 0.5 s one.
         assert!(sc.timings().iter().any(|t| t.step_time_s == 0.5));
@@ -371,6 +382,39 @@ mod step_adjust {
             assert_eq!(p.step_time_s, 0.5);
             assert_eq!(p.violation_max_dense, 0.0);
         }
+    }
+
+    #[test]
+    fn a_replan_inside_the_step_that_would_fall_keeps_the_active_plan() {
+        // coman-push pushed left with 8.75 N s on the tick of a cycle replan (4.0 s): open
+        // loop survives it, and the replan inside the step one tick later would fall, so the
+        // active plan goes on and the closed loop survives too (issue 20, item 3).
+        let sc = coman_push_with("", 4.0, 8.75, "left");
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let open = walk_with(&sc, &bank, Mode::OpenLoop, false).expect("walk");
+        assert!(!open.summary.fell && open.summary.stopped);
+        let closed = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &closed.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert!(
+            s.replan_events.iter().any(|e| e.kind == "kept_plan"),
+            "{:?}",
+            s.replan_events
+        );
+        let a = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.trigger == "push_detected")
+            .expect("the push is detected");
+        assert!(a.adjusted.is_none(), "{a:?}");
+        // The foothold stays where the scenario put it.
+        let f = &sc.footholds[a.foothold];
+        let used = s
+            .plan_details
+            .iter()
+            .find(|p| p.cycle + 2 == a.foothold)
+            .expect("the plan onto it");
+        assert_eq!(used.footholds[2], f.position);
     }
 
     #[test]

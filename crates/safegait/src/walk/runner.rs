@@ -460,16 +460,44 @@ impl<'a> Walker<'a> {
             scenario: self.scenario,
         };
         let measured = self.measured_eta();
-        if let Some(p) = replan_in_step(
+        let decided = self.recovery.adjustments.len();
+        let Some((p, before)) = replan_in_step(
             &ctx,
             &mut self.footholds,
             active,
             self.tick,
             &measured,
             &mut self.recovery,
-        ) {
-            self.accept(p);
+        ) else {
+            return;
+        };
+        // No worse than going on with the active plan (issue 20, item 3, as for the cycle
+        // replan): when the robot falls with the replan and not with the active plan on the
+        // footholds it had, the active plan goes on.
+        let k = active.cycle + 2;
+        let mut kept_footholds = self.footholds.clone();
+        if let Some(slot) = kept_footholds.get_mut(k) {
+            *slot = before;
         }
+        let active = active.clone();
+        if self.falls_with(&p, &self.footholds) && !self.falls_with(&active, &kept_footholds) {
+            self.footholds = kept_footholds;
+            if let Some(a) = self.recovery.adjustments.get_mut(decided) {
+                a.adjusted = None;
+                a.step_time_s = a.original_step_time_s;
+                a.reason.push_str(
+                    "; the robot falls with that replan and not with the active plan: the active plan goes on",
+                );
+            }
+            self.events.push(ReplanEvent {
+                cycle: active.cycle,
+                time_s: self.time_s(),
+                kind: "kept_plan".into(),
+                message: "the push is detected, but the active plan is continued: with the replan inside the step the robot falls within the walk (simulated with the same controller)".into(),
+            });
+            return;
+        }
+        self.accept(p);
     }
 
     /// Replace the pushes still to come (those at or after the current time).
@@ -636,32 +664,7 @@ impl<'a> Walker<'a> {
         ) else {
             return (from_state, false);
         };
-        // The rest of the walk with each candidate, replanning from each plan's state at T
-        // (the open loop, so no look-ahead inside the look-ahead), without the pushes to come.
-        let falls = |plan: &CyclePlan| {
-            let mut w = Walker {
-                scenario: self.scenario,
-                generators: self.generators,
-                mode: Mode::OpenLoop,
-                vhip: self.vhip,
-                state: self.state,
-                last_input: self.last_input,
-                tick: self.tick,
-                plans: vec![plan.clone()],
-                events: Vec::new(),
-                pushes: Vec::new(),
-                next_push: 0,
-                applied: Vec::new(),
-                record: false,
-                samples: Vec::new(),
-                metrics: Metrics::default(),
-                end: None,
-                footholds: self.footholds.clone(),
-                recovery: Recovery::default(),
-            };
-            while w.step() {}
-            matches!(w.end, Some((_, End::Fell(_))))
-        };
+        let falls = |plan: &CyclePlan| self.falls_with(plan, &self.footholds);
         if !falls(&from_state) || falls(&kept) {
             return (from_state, false);
         }
@@ -676,6 +679,34 @@ impl<'a> Walker<'a> {
         };
         kept.requested_state = Some(measured);
         (kept, true)
+    }
+
+    /// Whether the robot falls when `plan` is executed from the current simulated state on
+    /// `footholds`: the rest of the walk, replanning from each plan's state at T (the open
+    /// loop, so no look-ahead inside the look-ahead), without the pushes still to come.
+    fn falls_with(&self, plan: &CyclePlan, footholds: &[Foothold]) -> bool {
+        let mut w = Walker {
+            scenario: self.scenario,
+            generators: self.generators,
+            mode: Mode::OpenLoop,
+            vhip: self.vhip,
+            state: self.state,
+            last_input: self.last_input,
+            tick: self.tick,
+            plans: vec![plan.clone()],
+            events: Vec::new(),
+            pushes: Vec::new(),
+            next_push: 0,
+            applied: Vec::new(),
+            record: false,
+            samples: Vec::new(),
+            metrics: Metrics::default(),
+            end: None,
+            footholds: footholds.to_vec(),
+            recovery: Recovery::default(),
+        };
+        while w.step() {}
+        matches!(w.end, Some((_, End::Fell(_))))
     }
 
     /// Advance one tick. Returns false once the walk has ended.

@@ -700,6 +700,7 @@ pub fn detect_push(
 
 /// The replan inside the step: on a push detected by [`detect_push`], replan the active
 /// window from the re-anchored start with [`plan_adjusted`]. At most once per window.
+/// Returns the plan and the window's `next` foothold as it was before the decision.
 pub fn replan_in_step(
     ctx: &PlanContext<'_>,
     footholds: &mut [Foothold],
@@ -707,12 +708,13 @@ pub fn replan_in_step(
     tick: u64,
     measured: &Eta,
     recovery: &mut Recovery,
-) -> Option<CyclePlan> {
+) -> Option<(CyclePlan, Foothold)> {
     if recovery.replanned_window == Some(active.start_tick) {
         return None;
     }
     let push = detect_push(&ctx.scenario.step_adjustment, active, tick, measured)?;
     recovery.replanned_window = Some(active.start_tick);
+    let before = *footholds.get(active.cycle + 2)?;
     plan_adjusted(
         ctx,
         footholds,
@@ -727,4 +729,5 @@ pub fn replan_in_step(
         recovery,
     )
     .ok()
+    .map(|p| (p, before))
 }
