@@ -504,15 +504,20 @@ pub fn plan_adjusted(
         }
     };
     let original = footholds[k + 2];
-    let mut cands = candidates(&sc.robot, footholds, k, settings);
-    if nominal.is_none() {
-        cands.push(original.pos());
-    }
     let after = match criterion {
         Criterion::Touchdown(pr) => Some(pr.tau),
         Criterion::Capturable => None,
     };
     let options = timings(&sc.robot, original.timing, settings, after);
+    let mut cands = candidates(&sc.robot, footholds, k, settings);
+    // The nominal position is a candidate too, except with the scheduled timing of a cycle
+    // replan, whose plan was made first.
+    if nominal.is_none() || options.len() > 1 {
+        cands.push(original.pos());
+    }
+    let planned_first = |p: &Vector3<f64>, t: &StepTiming| {
+        nominal.is_some() && *t == original.timing && (p - original.pos()).norm() <= 1e-12
+    };
     let mut best: Option<(f64, bool, Foothold, CyclePlan)> = None;
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
@@ -525,7 +530,8 @@ pub fn plan_adjusted(
             None => original.pos().xy(),
         };
         rank(&mut cands, target);
-        for p in cands.iter().take(settings.max_plans.max(1)) {
+        let best_ranked = cands.iter().filter(|p| !planned_first(p, timing));
+        for p in best_ranked.take(settings.max_plans.max(1)) {
             tried += 1;
             let mut f = original;
             f.position = arr(*p);
@@ -550,7 +556,7 @@ pub fn plan_adjusted(
     }
     footholds[k + 2] = original;
     let with_nominal = usize::from(nominal.is_some());
-    let ranked = cands.len() + with_nominal;
+    let ranked = cands.len() + usize::from(nominal.is_some() && options.len() == 1);
     let why = match &nominal {
         Some((Ok(_), Some(s))) => format!("nominal foothold: {}", criterion.describe(*s)),
         Some((Ok(_), None)) => "the nominal plan did not verify".to_string(),
