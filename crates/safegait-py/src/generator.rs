@@ -10,13 +10,12 @@ use safegait::InputError as RsInputError;
 use safegait::baselines::{Method, Prepared, build_baseline};
 use safegait::constraints::{ConstraintSpec, Constraints, Phase};
 use safegait::learn::Formulation;
-use safegait::learn::skill::time_grid;
 use safegait::model::{Eta, Footholds, vhip};
 use safegait::plan::{Generator, Outcome, SolveStats, Trajectory, Verification, verify_trajectory};
 
 use crate::convert::json_to_py;
 use crate::errors::{baseline_error, generator_plan_error, guarded, input_error, panic_error};
-use crate::plan::{SampleTable, plan_args};
+use crate::plan::{SampleTable, plan_args, sample_times};
 use crate::robot::{PyFootholds, PyRobot};
 use crate::skill::robot_arg;
 
@@ -343,18 +342,7 @@ impl PyTrajectory {
     #[pyo3(signature = (dt = 0.001))]
     fn sample(&self, py: Python<'_>, dt: f64) -> PyResult<Py<PyAny>> {
         let duration = self.end();
-        if !(dt.is_finite() && dt > 0.0 && duration / dt <= 1e7) {
-            return Err(input_error(
-                py,
-                &RsInputError::field(
-                    "dt",
-                    format!(
-                        "must be a positive time step (s) of at most 1e7 samples over {duration} s, got {dt}"
-                    ),
-                ),
-            ));
-        }
-        let grid = time_grid(duration, dt);
+        let grid = sample_times(py, duration, dt)?;
         let mut table = SampleTable::with_capacity(grid.len());
         for &t in &grid {
             let e = self.eta(t);

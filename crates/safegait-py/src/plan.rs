@@ -266,6 +266,24 @@ impl PyPlan {
     }
 }
 
+/// The sample times of `sample(dt)` over `[0, duration]`, both ends included (the same grid
+/// as the library's), or an error naming `dt` when it is not a positive step giving at most
+/// 1e7 samples.
+pub(crate) fn sample_times(py: Python<'_>, duration: f64, dt: f64) -> PyResult<Vec<f64>> {
+    if !(dt.is_finite() && dt > 0.0 && duration / dt <= 1e7) {
+        return Err(input_error(
+            py,
+            &RsInputError::field(
+                "dt",
+                format!(
+                    "must be a positive time step (s) of at most 1e7 samples over {duration} s, got {dt}"
+                ),
+            ),
+        ));
+    }
+    Ok(time_grid(duration, dt))
+}
+
 /// The columns of `Plan.sample` and `Trajectory.sample`, filled time by time.
 pub(crate) struct SampleTable {
     eta: Vec<[f64; 9]>,
@@ -419,18 +437,7 @@ impl PyPlan {
     fn sample(&self, py: Python<'_>, dt: f64) -> PyResult<Py<PyAny>> {
         let plan = &self.inner;
         let duration = plan.duration();
-        if !(dt.is_finite() && dt > 0.0 && duration / dt <= 1e7) {
-            return Err(input_error(
-                py,
-                &RsInputError::field(
-                    "dt",
-                    format!(
-                        "must be a positive time step (s) of at most 1e7 samples over {duration} s, got {dt}"
-                    ),
-                ),
-            ));
-        }
-        let grid = time_grid(duration, dt);
+        let grid = sample_times(py, duration, dt)?;
         let own =
             grid.len() == plan.times().len() && grid.iter().zip(plan.times()).all(|(a, b)| a == b);
         let mut table = SampleTable::with_capacity(grid.len());

@@ -253,7 +253,7 @@ mod step_adjust {
                 omega: rng.uniform_in(3.0, 5.0),
                 xi: Vector2::new(rng.uniform_in(-0.3, 0.3), rng.uniform_in(-0.3, 0.3)),
                 error,
-                excess: 0.5 * error,
+                held: false,
                 cop: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
                 vertical: [0.6, 0.0],
             };
@@ -266,10 +266,7 @@ mod step_adjust {
             let e = rk4(p.error, td - p.tau, |x| p.omega * x);
             assert!((p.target(nominal, td) - (nominal.xy() + e)).norm() < 1e-9);
             // An error the CoP can hold moves no foot.
-            let held = Prediction {
-                excess: Vector2::zeros(),
-                ..p
-            };
+            let held = Prediction { held: true, ..p };
             assert_eq!(held.target(nominal, td), nominal.xy());
             // A touchdown already past predicts the measured DCM itself.
             assert!((p.touchdown_dcm(p.tau - 0.1) - p.xi).norm() < 1e-15);

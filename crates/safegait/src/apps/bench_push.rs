@@ -51,7 +51,9 @@ struct PushedState {
     push: PushReplan,
 }
 
-/// Walk `scenario` in closed loop with `push` and step until push detection fires.
+/// Walk `scenario` in closed loop with `push` and step until push detection fires (within
+/// 1 s of the push; a push too small to leave the band, or one after the touchdown, gives
+/// no request).
 fn pushed_state(
     scenario: &Scenario,
     generators: &GeneratorSet,

@@ -436,12 +436,6 @@ impl<'a> Walker<'a> {
         &self.footholds
     }
 
-    /// The simulated state as `eta` (what closed loop measures), with the acceleration the
-    /// last inputs produce at it.
-    pub fn measured_state(&self) -> Eta {
-        self.measured_eta()
-    }
-
     /// Push recovery is on: closed loop and the scenario's step adjustment enabled.
     fn adjusting(&self) -> bool {
         self.mode == Mode::ClosedLoop && self.scenario.step_adjustment.enabled
@@ -459,7 +453,7 @@ impl<'a> Walker<'a> {
             generators: self.generators,
             scenario: self.scenario,
         };
-        let measured = self.measured_eta();
+        let measured = self.measured_state();
         let decided = self.recovery.adjustments.len();
         let Some((p, before)) = replan_in_step(
             &ctx,
@@ -474,13 +468,16 @@ impl<'a> Walker<'a> {
         // No worse than going on with the active plan (issue 20, item 3, as for the cycle
         // replan): when the robot falls with the replan and not with the active plan on the
         // footholds it had, the active plan goes on.
-        let k = active.cycle + 2;
+        if !self.falls_with(&p, &self.footholds) {
+            self.accept(p);
+            return;
+        }
         let mut kept_footholds = self.footholds.clone();
-        if let Some(slot) = kept_footholds.get_mut(k) {
+        if let Some(slot) = kept_footholds.get_mut(active.cycle + 2) {
             *slot = before;
         }
-        let active = active.clone();
-        if self.falls_with(&p, &self.footholds) && !self.falls_with(&active, &kept_footholds) {
+        if !self.falls_with(active, &kept_footholds) {
+            let cycle = active.cycle;
             self.footholds = kept_footholds;
             if let Some(a) = self.recovery.adjustments.get_mut(decided) {
                 a.adjusted = None;
@@ -490,7 +487,7 @@ impl<'a> Walker<'a> {
                 );
             }
             self.events.push(ReplanEvent {
-                cycle: active.cycle,
+                cycle,
                 time_s: self.time_s(),
                 kind: "kept_plan".into(),
                 message: "the push is detected, but the active plan is continued: with the replan inside the step the robot falls within the walk (simulated with the same controller)".into(),
@@ -530,8 +527,9 @@ impl<'a> Walker<'a> {
         self.plans.push(plan);
     }
 
-    /// The simulated state as `eta`, with the acceleration the last inputs produce at it.
-    fn measured_eta(&self) -> Eta {
+    /// The simulated state as `eta` (what closed loop measures), with the acceleration the
+    /// last inputs produce at it.
+    pub fn measured_state(&self) -> Eta {
         let s = &self.state;
         let a = match &self.last_input {
             Some(u) => self.vhip.acceleration(s, u),
@@ -557,7 +555,7 @@ impl<'a> Walker<'a> {
         let k = active.cycle + 1;
         let t = self.time_s();
         let state = match self.mode {
-            Mode::ClosedLoop => self.measured_eta(),
+            Mode::ClosedLoop => self.measured_state(),
             Mode::OpenLoop => active.eval(active.step_time_s),
         };
         let final_plan = k + 1 == self.scenario.cycles()

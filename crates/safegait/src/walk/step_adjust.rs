@@ -173,9 +173,9 @@ pub struct Prediction {
     pub xi: Vector2<f64>,
     /// DCM error against the plan being followed (m).
     pub error: Vector2<f64>,
-    /// The part of `error` beyond half the room the current sole leaves the plan's CoP,
-    /// per axis (m; [`Prediction::new`]): zero when the CoP can hold the error.
-    pub excess: Vector2<f64>,
+    /// The CoP can hold `error`: on both axes it is at most half the room the current sole
+    /// leaves the plan's CoP ([`Prediction::new`]).
+    pub held: bool,
     /// CoP held on the current sole (m).
     pub cop: Vector2<f64>,
     /// Measured CoM height and vertical velocity (m, m/s).
@@ -200,27 +200,26 @@ impl Prediction {
             xi.x.clamp(ranges[0].min, ranges[0].max),
             xi.y.clamp(ranges[1].min, ranges[1].max),
         );
-        // The part of the error the CoP cannot hold: with the CoP moved by `dp` from the
-        // plan's, `d/dt e = omega (e - dp)`, so an error up to the room between the plan's
-        // CoP and the sole's edge (in its direction) stops growing. Half the room counts:
-        // the plan's own CoP moves along the sole during the step and takes the rest.
+        // Whether the CoP can hold the error: with the CoP moved by `dp` from the plan's,
+        // `d/dt e = omega (e - dp)`, so an error up to the room between the plan's CoP and
+        // the sole's edge (in its direction) stops growing. Half the room counts: the plan's
+        // own CoP moves along the sole during the step and takes the rest.
         let error = xi - planned;
-        let mut excess = Vector2::zeros();
-        for axis in 0..2 {
+        let held = (0..2).all(|axis| {
             let e = error[axis];
             let room = if e > 0.0 {
                 ranges[axis].max - planned_cop[axis]
             } else {
                 planned_cop[axis] - ranges[axis].min
             };
-            excess[axis] = e.signum() * (e.abs() - 0.5 * room.max(0.0)).max(0.0);
-        }
+            e.abs() <= 0.5 * room.max(0.0)
+        });
         Prediction {
             tau,
             omega,
             xi,
             error,
-            excess,
+            held,
             cop,
             vertical: [eta[2], eta[5]],
         }
@@ -234,14 +233,14 @@ impl Prediction {
     }
 
     /// Where candidates for a touchdown at `touchdown` are ranked from. When the CoP can
-    /// hold the error ([`Prediction::excess`] zero), the nominal foothold `nominal` itself:
+    /// hold the error ([`Prediction::held`]), the nominal foothold `nominal` itself:
     /// a small push moves no foot. Otherwise the nominal foothold moved by the DCM error
     /// grown to the touchdown. With the CoP as planned the error of the LIP grows as
     /// `d/dt e = omega e` (eq. 9 and `ddc = omega^2 (c - p)`), so a foothold moved by the
     /// error at touchdown keeps the DCM where the plan had it relative to the foot (the
     /// DCM-offset rule of step adjustment, Khadiv et al. 2016).
     pub fn target(&self, nominal: Vector3<f64>, touchdown: f64) -> Vector2<f64> {
-        if self.excess == Vector2::zeros() {
+        if self.held {
             return nominal.xy();
         }
         nominal.xy() + self.error * (self.omega * (touchdown - self.tau).max(0.0)).exp()
@@ -537,11 +536,12 @@ pub fn plan_adjusted(
             f.position = arr(*p);
             f.timing = *timing;
             footholds[k + 2] = f;
-            let planned = plan(footholds);
-            let Some((score, ok)) = planned.as_ref().ok().and_then(|q| criterion.judge(q)) else {
+            let Ok(planned) = plan(footholds) else {
                 continue;
             };
-            let Ok(planned) = planned else { continue };
+            let Some((score, ok)) = criterion.judge(&planned) else {
+                continue;
+            };
             if f == original {
                 nominal_score = Some(score);
             }

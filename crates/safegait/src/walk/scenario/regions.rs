@@ -99,53 +99,46 @@ pub(super) fn step_adjustment(
             }
         }
     }
+    let in_range = |key: &str, v: f64, range: Interval, unit: &str, what: &str| {
+        ranged(loc, (table, None, key), v, range, unit, what)
+    };
     Ok(StepAdjustSettings {
         enabled: t.enabled.unwrap_or(d.enabled),
-        dcm_band_m: match t.dcm_band_m {
-            Some(v) => ranged(
-                loc,
-                (table, None, "dcm_band_m"),
-                v,
-                DCM_BAND_RANGE_M,
-                "m",
-                "the push detection band",
-            )?,
-            None => d.dcm_band_m,
-        },
-        grid_m: match t.grid_m {
-            Some(v) => ranged(
-                loc,
-                (table, None, "grid_m"),
-                v,
-                GRID_RANGE_M,
-                "m",
-                "the candidate grid spacing",
-            )?,
-            None => d.grid_m,
-        },
-        max_plans: match t.max_plans {
-            Some(n) => counted(
-                loc,
-                (table, None, "max_plans"),
-                n,
-                MAX_PLANS,
-                "the candidate footholds planned per decision",
-            )?,
-            None => d.max_plans,
-        },
+        dcm_band_m: t
+            .dcm_band_m
+            .map(|v| {
+                in_range(
+                    "dcm_band_m",
+                    v,
+                    DCM_BAND_RANGE_M,
+                    "m",
+                    "the push detection band",
+                )
+            })
+            .transpose()?
+            .unwrap_or(d.dcm_band_m),
+        grid_m: t
+            .grid_m
+            .map(|v| in_range("grid_m", v, GRID_RANGE_M, "m", "the candidate grid spacing"))
+            .transpose()?
+            .unwrap_or(d.grid_m),
+        max_plans: t
+            .max_plans
+            .map(|n| {
+                counted(
+                    loc,
+                    (table, None, "max_plans"),
+                    n,
+                    MAX_PLANS,
+                    "the candidate footholds planned per decision",
+                )
+            })
+            .transpose()?
+            .unwrap_or(d.max_plans),
         step_times_s: match &t.step_times_s {
             Some(v) => v
                 .iter()
-                .map(|&x| {
-                    ranged(
-                        loc,
-                        (table, None, "step_times_s"),
-                        x,
-                        STEP_TIME_RANGE_S,
-                        "s",
-                        "a step duration",
-                    )
-                })
+                .map(|&x| in_range("step_times_s", x, STEP_TIME_RANGE_S, "s", "a step duration"))
                 .collect::<Result<Vec<_>, _>>()?,
             None => d.step_times_s,
         },

@@ -374,6 +374,25 @@ fn parse_segment(
             None => Err(loc.err(t, o, "kind", format!("kind {:?} needs {key}", s.kind))),
         }
     };
+    // The heading change of a `turn` or `arc` segment (rad).
+    let angle = || -> Result<f64, InputError> {
+        Ok(ranged(
+            loc,
+            (t, o, "angle_deg"),
+            need(s.angle_deg, "angle_deg")?,
+            TURN_ANGLE_RANGE_DEG,
+            "deg",
+            "a turn",
+        )?
+        .to_radians())
+    };
+    // The largest heading change of `n` turning steps that fits the robot's limits whichever
+    // of the inner and outer steps comes first (rad).
+    let (turn_lo, turn_hi) = (
+        robot.turn.inner_rad.min(robot.turn.outer_rad),
+        robot.turn.inner_rad.max(robot.turn.outer_rad),
+    );
+    let max_turn = |n: usize| (n.div_ceil(2) as f64) * turn_lo + ((n / 2) as f64) * turn_hi;
     let seg = match s.kind.as_str() {
         "straight" => Segment::Straight {
             count: count(s.count)?,
@@ -424,18 +443,9 @@ fn parse_segment(
         }
         "turn" => {
             let count = count(s.count)?;
-            let angle = ranged(
-                loc,
-                (t, o, "angle_deg"),
-                need(s.angle_deg, "angle_deg")?,
-                TURN_ANGLE_RANGE_DEG,
-                "deg",
-                "a turn",
-            )?
-            .to_radians();
+            let angle = angle()?;
             // Both orders of inner and outer steps must fit the limits.
-            let worst = (count.div_ceil(2) as f64) * robot.turn.inner_rad.min(robot.turn.outer_rad)
-                + ((count / 2) as f64) * robot.turn.inner_rad.max(robot.turn.outer_rad);
+            let worst = max_turn(count);
             if angle.abs() > worst + 1e-12 {
                 return Err(loc.err(
                     t,
@@ -477,23 +487,11 @@ fn parse_segment(
                 "m",
                 "an arc radius",
             )?;
-            let angle = ranged(
-                loc,
-                (t, o, "angle_deg"),
-                need(s.angle_deg, "angle_deg")?,
-                TURN_ANGLE_RANGE_DEG,
-                "deg",
-                "a turn",
-            )?
-            .to_radians();
-            let (lo, hi) = (
-                robot.turn.inner_rad.min(robot.turn.outer_rad),
-                robot.turn.inner_rad.max(robot.turn.outer_rad),
-            );
+            let angle = angle()?;
             // Fewest steps whose turns fit the limits in either order and whose centre line
             // advances at most the nominal step length per step.
             let fits = |n: usize| {
-                (n.div_ceil(2) as f64) * lo + ((n / 2) as f64) * hi >= angle.abs() - 1e-12
+                max_turn(n) >= angle.abs() - 1e-12
                     && radius * angle.abs() / n as f64 <= robot.nominal_step_length_m.max(1e-3)
             };
             let count = match s.count {
