@@ -190,6 +190,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
                 "closed_loop": c,
                 "open_loop": o,
                 "capture_ceiling_Ns": c.or(o).and_then(|r| r.capture_ceiling_ns),
+                "capture_ceiling_soonest_step_Ns":
+                    c.or(o).and_then(|r| r.capture_ceiling_soonest_step_ns),
             }),
         );
     }
@@ -251,12 +253,15 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
                     .unwrap_or(f64::NAN)
             };
             let (c, o) = (get(Mode::ClosedLoop), get(Mode::OpenLoop));
-            let ceiling = results
-                .iter()
-                .find(|(x, _, _)| *x == d)
-                .and_then(|r| r.2.capture_ceiling_ns)
-                .map(|v| format!("{:.1} / {:.1} / {:.1}", v[0], v[1], v[2]))
+            let show = |v: [f64; 3]| format!("{:.1} / {:.1} / {:.1}", v[0], v[1], v[2]);
+            let sweep = results.iter().find(|(x, _, _)| *x == d).map(|r| &r.2);
+            let mut ceiling = sweep
+                .and_then(|r| r.capture_ceiling_ns)
+                .map(show)
                 .unwrap_or_else(|| "-".into());
+            if let Some(v) = sweep.and_then(|r| r.capture_ceiling_soonest_step_ns) {
+                ceiling = format!("{ceiling}  (soonest step: {})", show(v));
+            }
             outln!(
                 "{:<10}  {:>6.2} N s ({:.3} m/s)  {:>6.2} N s ({:.3} m/s)  {ceiling}",
                 d.name(),
@@ -301,7 +306,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
 
 /// `--times N`: the thresholds at `n` push times evenly spaced over the cycle that holds
 /// `time` (from its start, mid double support), every direction and both loops; returns the
-/// phases (`[{time_s, directions: {d: {closed_loop_Ns, open_loop_Ns}}}]`) and, per direction
+/// phases (`[{time_s, directions: {d: {closed_loop_Ns, open_loop_Ns, capture_ceiling_Ns}}}]`,
+/// the ceiling as for the sweep at one time) and, per direction
 /// and loop, the minimum over them with its push time, and whether the closed loop survived
 /// at least the open loop's push at every time.
 fn sweep_phases(
@@ -332,10 +338,13 @@ fn sweep_phases(
         let mut dirs = serde_json::Map::new();
         for (a, &d) in directions.iter().enumerate() {
             let mut ns = [0.0; 2];
+            let (mut ceiling, mut soonest) = (None, None);
             for (b, &mode) in modes.iter().enumerate() {
                 bar.label(&format!("t = {t:.3} s, {} push, {}", d.name(), mode.name()));
                 let r = sweep_direction(scenario, bank, mode, d, &at, &mut |_| {})?;
                 ns[b] = r.largest_survived_ns;
+                ceiling = ceiling.or(r.capture_ceiling_ns);
+                soonest = soonest.or(r.capture_ceiling_soonest_step_ns);
                 bar.set(
                     (i * directions.len() + a) * modes.len() + b + 1,
                     n * directions.len() * modes.len(),
@@ -353,7 +362,12 @@ fn sweep_phases(
             closed_at_least_open &= ns[0] + settings.tolerance_ns >= ns[1];
             dirs.insert(
                 d.name(),
-                json!({"closed_loop_Ns": ns[0], "open_loop_Ns": ns[1]}),
+                json!({
+                    "closed_loop_Ns": ns[0],
+                    "open_loop_Ns": ns[1],
+                    "capture_ceiling_Ns": ceiling,
+                    "capture_ceiling_soonest_step_Ns": soonest,
+                }),
             );
         }
         phases.push(json!({"time_s": t, "directions": serde_json::Value::Object(dirs)}));

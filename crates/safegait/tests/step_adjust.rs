@@ -12,7 +12,7 @@ mod step_adjust {
     use safegait::model::robot::Side;
     use safegait::util::rng::Rng;
     use safegait::walk::step_adjust::{
-        Prediction, StepAdjustSettings, SteppingRegion, candidates, rank,
+        Prediction, StepAdjustSettings, SteppingRegion, candidates, rank, soonest_step,
     };
     use safegait::walk::{Foothold, GeneratorSet, Mode, Overrides, Scenario, walk_with};
 
@@ -21,8 +21,14 @@ mod step_adjust {
             .expect("scenario")
     }
 
+    /// The built-in stairs with `extra` appended; an `extra` with its own
+    /// `[step_adjustment]` replaces the scenario's.
     fn stairs_with(extra: &str) -> Scenario {
         let text = safegait::walk::scenario::builtin_text("stairs").expect("text");
+        let text = match extra.contains("[step_adjustment]") {
+            true => text.split("[step_adjustment]").next().unwrap_or(text),
+            false => text,
+        };
         parse(&format!("{text}\n{extra}"))
     }
 
@@ -256,6 +262,7 @@ mod step_adjust {
                 held: false,
                 cop: Vector2::new(rng.uniform_in(-0.1, 0.1), rng.uniform_in(-0.1, 0.1)),
                 vertical: [0.6, 0.0],
+                scheduled_captures: false,
             };
             let td = p.tau + rng.uniform_in(0.05, 0.5);
             // The DCM with the CoP held: d/dt xi = omega (xi - p) (eq. 9 dynamics).
@@ -485,10 +492,142 @@ mod step_adjust {
             ("step_times_s = [0.1]", "step_adjustment.step_times_s"),
             ("step_times_s = [0.6, 9.0]", "step_adjustment.step_times_s"),
         ] {
-            let bad = format!("{text}\n[step_adjustment]\n{line}\n");
+            // The scenario's own `[step_adjustment]` replaced by the bad one.
+            let own = text.split("[step_adjustment]").next().unwrap_or(text);
+            let bad = format!("{own}\n[step_adjustment]\n{line}\n");
             let e = Scenario::from_toml_str(&bad, Path::new("t.toml"), None, &Overrides::default())
                 .expect_err(line);
             assert!(e.to_string().contains(field), "{line}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_soonest_step_keeps_the_phase_clock_and_a_swing_no_faster_than_the_fastest_step() {
+        // Closed forms of eq. (18) with the window starting at mid double support: a step of
+        // duration T and double-support share r touches down at T (1 - r / 2), the swing
+        // lifts off at T r / 2 and lasts T (1 - r).
+        let sc = Scenario::resolve("stairs", &Overrides::default()).expect("scenario");
+        let robot = &sc.robot;
+        let scheduled = sc.footholds[3].timing;
+        let (t0, r) = (scheduled.step_time_s, scheduled.double_support_ratio);
+        let td = |t: f64| t * (1.0 - 0.5 * r);
+        let near =
+            |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
+        let none = StepAdjustSettings::default();
+        assert!(near(
+            soonest_step(robot, scheduled, &none, Some(0.1)),
+            (td(t0), t0)
+        ));
+        let fast = StepAdjustSettings {
+            step_times_s: vec![0.5, 0.4],
+            ..StepAdjustSettings::default()
+        };
+        // A cycle replan starts a whole new step: the shortest one.
+        assert!(near(
+            soonest_step(robot, scheduled, &fast, None),
+            (td(0.4), 0.4)
+        ));
+        // Inside the step the swing already lifted off at t0 r / 2; it may not last less
+        // than the fastest single support offered, 0.4 (1 - r).
+        let lift_off = 0.5 * r * t0;
+        let fastest = 0.4 * (1.0 - r);
+        let mut expected = (td(t0), t0);
+        for t in [0.5, 0.4] {
+            if td(t) - lift_off >= fastest - 1e-9 && td(t) > 0.1 + 0.002 && td(t) < expected.0 {
+                expected = (td(t), t.min(expected.1));
+            }
+        }
+        assert!(
+            expected.0 < td(t0),
+            "the 0.5 s step must be allowed on the stairs"
+        );
+        assert!(near(
+            soonest_step(robot, scheduled, &fast, Some(0.1)),
+            expected
+        ));
+        // A touchdown already due (two ticks) is not offered.
+        let late = td(0.5) - 0.001;
+        assert!(near(
+            soonest_step(robot, scheduled, &fast, Some(late)),
+            (td(t0), t0)
+        ));
+    }
+
+    #[test]
+    fn a_push_the_scheduled_step_cannot_capture_is_survived_with_a_shorter_step() {
+        // coman-push pushed backward with 15.7 N s early in single support (4.12 s): with
+        // the scheduled 0.8 s step the pushed state is outside the N-step viable region;
+        // a 0.5 s step onto a foothold moved back captures it.
+        let fixed = coman_push_with("", 4.12, 15.7, "backward");
+        let bank = GeneratorSet::lc_kmp(&fixed).expect("skills");
+        let without = walk_with(&fixed, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(
+            without.summary.fell,
+            "the scheduled step time cannot capture it"
+        );
+        let sc = coman_push_with(
+            "[step_adjustment]\nstep_times_s = [0.5, 0.4]\n",
+            4.12,
+            15.7,
+            "backward",
+        );
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert_eq!(s.violation_max_dense, 0.0);
+        // Right after the push the DCM is behind Koolen's N-step reach with the time left
+        // to the scheduled touchdown, `r_min + l_min sum_{i<N} e^{-w_lo (tau + i T)}`
+        // (written out here, not the crate's region): a fall check that only knew the
+        // scheduled step would have declared the fall on the tick of the push.
+        let robot = &sc.robot;
+        let at = res
+            .samples
+            .iter()
+            .find(|x| x.t >= 4.12 - 1e-9)
+            .expect("the sample at the push");
+        assert_eq!(at.phase, "ss1", "a push in single support");
+        let p = res
+            .plans
+            .iter()
+            .rev()
+            .find(|p| p.cycle == at.cycle && p.start_s <= at.t)
+            .expect("its plan");
+        let timing = sc.footholds[p.cycle + 2].timing;
+        let (tt, r) = (timing.step_time_s, timing.double_support_ratio);
+        let tau = tt * (1.0 - 0.5 * r) - (at.t - p.start_s);
+        let w = robot.omega_per_s.min;
+        let reach = robot.foot_x_m.min
+            + (0..sc.sim.capture_steps)
+                .map(|i| robot.step_length_m.min * (-w * (tau + i as f64 * tt)).exp())
+                .sum::<f64>();
+        assert!(
+            at.dcm[0] - at.stance[0] < reach,
+            "DCM {:?}, stance {:?}, scheduled reach {reach}",
+            at.dcm,
+            at.stance
+        );
+        let a = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.trigger == "push_detected")
+            .expect("the push is detected");
+        assert!(a.step_time_s < a.original_step_time_s, "{a:?}");
+        let (adjusted, original) = (a.adjusted.expect("a foot moved"), a.original);
+        assert!(adjusted[0] < original[0], "stepped back: {a:?}");
+        // coman-push's own 6 N s push, which the scheduled step captures: the decision keeps
+        // the scheduled step time and plans one foothold (no other step time is tried).
+        let own = safegait::walk::scenario::builtin_text("coman-push").expect("text");
+        let sc = Scenario::from_toml_str(own, Path::new("t.toml"), None, &Overrides::default())
+            .expect("scenario");
+        assert_eq!(sc.step_adjustment.step_times_s, vec![0.5, 0.4]);
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        for a in &s.step_adjustments {
+            assert_eq!(a.step_time_s, a.original_step_time_s, "{a:?}");
+            assert_eq!(a.candidates, 1, "{a:?}");
         }
     }
 }

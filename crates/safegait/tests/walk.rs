@@ -270,10 +270,13 @@ mod walk {
 
     #[test]
     fn large_push_is_a_fall() {
-        let sc = with_push(
+        let mut sc = with_push(
             "stairs",
             "[[push]]\ntime_s = 3.15\nvelocity_mps = 1.5\ndirection = \"forward\"\n",
         );
+        // The scheduled step times only: the reach below is Koolen's with the time left to
+        // the scheduled touchdown (other step times move it, docs/method.md section 15).
+        sc.step_adjustment.step_times_s.clear();
         let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
         for mode in [Mode::ClosedLoop, Mode::OpenLoop] {
             let r = walk_with(&sc, &bank, mode, true).expect("walk");

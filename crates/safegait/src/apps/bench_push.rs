@@ -64,12 +64,7 @@ fn pushed_state(
     while !w.finished() && w.time_s() < push.time_s + 1.0 {
         if w.time_s() > push.time_s
             && let Some(active) = w.active_plan()
-            && let Some(p) = detect_push(
-                &scenario.step_adjustment,
-                active,
-                w.tick(),
-                &w.measured_state(),
-            )
+            && let Some(p) = detect_push(scenario, active, w.tick(), &w.measured_state())
         {
             return Ok(Some(PushedState {
                 footholds: w.footholds().to_vec(),

@@ -9,7 +9,9 @@
 //!   of the stance foot: the interval hull, per horizontal axis, of the `0..=N`-step
 //!   capture regions `r + sum_{i=1..n} l_i e^{-omega (tau + (i-1) T)}` with the robot's own
 //!   step limits `l_i` (lateral limits alternate with the stance side), the first step
-//!   landing after `tau` (the time left to the scheduled touchdown, 0 once it is due),
+//!   landing after `tau` (the time left to the scheduled touchdown, 0 once it is due; the
+//!   walk passes the soonest touchdown push recovery may still choose,
+//!   `walk::step_adjust::soonest_touchdowns`),
 //!   evaluated at both omega bounds of eq. (10) and united (the largest region of Fig. 2:
 //!   a fall declared here is a real loss of capturability, not a conservative flag); or
 //! - `c_z - d_z` of a foot in contact is outside the robot's height limits (23) by more

@@ -24,6 +24,7 @@ use super::horizon::{CyclePlan, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
 use super::step_adjust::{
     Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_in_step,
+    soonest_touchdowns,
 };
 use crate::plan::{GeneratorError, Outcome};
 
@@ -785,15 +786,30 @@ impl<'a> Walker<'a> {
         let (prev, cur, next) = (cons.previous, cons.current, cons.next);
         let side = plan.footholds.support;
         let td = cons.phases.touchdown();
+        // With push recovery and other step times, the soonest step the walk could still
+        // take ([`soonest_step`]): this window's touchdown only while its replan inside
+        // the step is still to come.
+        let (td_now, td_next, tt_min) = if self.adjusting() {
+            soonest_touchdowns(
+                &self.scenario.robot,
+                &self.scenario.step_adjustment,
+                &self.footholds,
+                plan,
+                tau,
+                self.recovery.may_replan(plan.start_tick),
+            )
+        } else {
+            (td, td, tt)
+        };
         let (contacts, stance, stance_side, t_left) = match phase {
-            Phase::Ds1 => (vec![prev, cur], cur, side, td - tau),
-            Phase::Ss1 => (vec![cur], cur, side, td - tau),
-            Phase::Ds2 => (vec![cur, next], next, side.other(), tt + td - tau),
+            Phase::Ds1 => (vec![prev, cur], cur, side, td_now - tau),
+            Phase::Ss1 => (vec![cur], cur, side, td_now - tau),
+            Phase::Ds2 => (vec![cur, next], next, side.other(), tt + td_next - tau),
             Phase::Ss2 => (
                 vec![next],
                 next,
                 side.other(),
-                if hold { 0.0 } else { tt + td - tau },
+                if hold { 0.0 } else { tt + td_next - tau },
             ),
         };
         let info = StanceInfo {
@@ -802,7 +818,7 @@ impl<'a> Walker<'a> {
             stance,
             stance_side,
             tau: t_left.max(0.0),
-            step_time: tt,
+            step_time: tt_min,
         };
         let dcm = Some(cmd.dcm).filter(|d| d.iter().all(|v| v.is_finite()));
         let fall = check_fall(

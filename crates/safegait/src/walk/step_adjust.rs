@@ -45,6 +45,7 @@ use crate::constraints::{Constraints, PhaseTimes};
 use crate::model::robot::{Interval, Robot};
 use crate::model::{Eta, Footholds, reach::check_reach, vhip};
 use crate::plan::Outcome;
+use crate::sim::fall::{StanceInfo, check_fall};
 
 use super::footsteps::{Foothold, StepTiming};
 use super::generators::GeneratorSet;
@@ -151,6 +152,14 @@ pub struct Recovery {
     pub adjustments: Vec<StepAdjustment>,
 }
 
+impl Recovery {
+    /// The window starting at `start_tick` may still be replanned inside its step (at
+    /// most once per window).
+    pub fn may_replan(&self, start_tick: u64) -> bool {
+        self.replanned_window != Some(start_tick)
+    }
+}
+
 /// What a plan of the walk needs besides its footholds.
 pub struct PlanContext<'s> {
     /// The walk's generators.
@@ -180,6 +189,11 @@ pub struct Prediction {
     pub cop: Vector2<f64>,
     /// Measured CoM height and vertical velocity (m, m/s).
     pub vertical: [f64; 2],
+    /// The scheduled step can still capture the measured state: its DCM is inside the
+    /// support or the 1-step viable capture region of the fall check with the scheduled
+    /// touchdown ([`detect_push`]). When it is, a decision keeps the scheduled step time;
+    /// other step times ([`StepAdjustSettings::step_times_s`]) are tried only when not.
+    pub scheduled_captures: bool,
 }
 
 impl Prediction {
@@ -222,6 +236,7 @@ impl Prediction {
             held,
             cop,
             vertical: [eta[2], eta[5]],
+            scheduled_captures: true,
         }
     }
 
@@ -405,26 +420,85 @@ fn arr(p: Vector3<f64>) -> [f64; 3] {
 
 /// The step timings a decision may give the step onto `footholds[k + 2]`: the scheduled
 /// one first, then [`StepAdjustSettings::step_times_s`] (with the scheduled DS ratio) in
-/// file order; with a replan inside the step (`after` = its `tau`) only those whose
-/// touchdown is still ahead.
+/// file order. With a replan inside the step (`after` = its `tau`) the window keeps its
+/// phase clock, so another timing moves the touchdown of a swing that lifted off at the
+/// scheduled time: only timings whose touchdown is still ahead, and whose swing (scheduled
+/// lift-off to that touchdown) is no shorter than the shortest single support of the
+/// timings offered (the robot's fastest swing, as the step times given declare it).
 fn timings(
     robot: &Robot,
     scheduled: StepTiming,
     settings: &StepAdjustSettings,
     after: Option<f64>,
 ) -> Vec<StepTiming> {
+    let phases = |t: &StepTiming| PhaseTimes::of(&t.apply(robot));
+    let with = |t: f64| StepTiming {
+        step_time_s: t,
+        double_support_ratio: scheduled.double_support_ratio,
+    };
+    let single = |p: PhaseTimes| p.step_time - p.ds_time;
+    let fastest_swing = settings
+        .step_times_s
+        .iter()
+        .map(|&t| single(phases(&with(t))))
+        .fold(single(phases(&scheduled)), f64::min);
+    let lift_off = 0.5 * phases(&scheduled).ds_time;
     let mut out = vec![scheduled];
     for &t in &settings.step_times_s {
-        let timing = StepTiming {
-            step_time_s: t,
-            double_support_ratio: scheduled.double_support_ratio,
-        };
-        let td = PhaseTimes::of(&timing.apply(robot)).touchdown();
-        if !out.contains(&timing) && after.is_none_or(|tau| td > tau + 2.0 * TICK_S) {
+        let timing = with(t);
+        let td = phases(&timing).touchdown();
+        let allowed = after
+            .is_none_or(|tau| td > tau + 2.0 * TICK_S && td - lift_off >= fastest_swing - 1e-9);
+        if !out.contains(&timing) && allowed {
             out.push(timing);
         }
     }
     out
+}
+
+/// The step the walk could still take soonest, for the fall check
+/// ([`crate::sim::fall::check_fall`]: "no footstep it could still take"): the earliest
+/// touchdown (local time of a window) and the shortest step duration among the step
+/// timings a decision may give a step scheduled as `scheduled` ([`timings`]; with `after`
+/// the local time of a replan inside the step, only touchdowns still ahead of it). Without
+/// [`StepAdjustSettings::step_times_s`] this is the scheduled step.
+pub fn soonest_step(
+    robot: &Robot,
+    scheduled: StepTiming,
+    settings: &StepAdjustSettings,
+    after: Option<f64>,
+) -> (f64, f64) {
+    timings(robot, scheduled, settings, after)
+        .iter()
+        .map(|t| (PhaseTimes::of(&t.apply(robot)).touchdown(), t.step_time_s))
+        .fold((f64::INFINITY, f64::INFINITY), |(a, b), (td, tt)| {
+            (a.min(td), b.min(tt))
+        })
+}
+
+/// The soonest steps of window `plan` at its local time `tau` ([`soonest_step`]), on the
+/// walk's `footholds`: the touchdown of the window's `next` foothold (its scheduled one
+/// unless `open`, the window's replan inside the step still to come), the touchdown of
+/// the step after it in the next window's own local time, and the shortest step duration;
+/// never later than the plan's own.
+pub fn soonest_touchdowns(
+    robot: &Robot,
+    settings: &StepAdjustSettings,
+    footholds: &[Foothold],
+    plan: &CyclePlan,
+    tau: f64,
+    open: bool,
+) -> (f64, f64, f64) {
+    let (td, tt) = (plan.constraints.phases.touchdown(), plan.step_time_s);
+    let timing = |i: usize| footholds.get(i).map(|f| f.timing);
+    let now = match timing(plan.cycle + 2) {
+        Some(t) if open => soonest_step(robot, t, settings, Some(tau)),
+        _ => (td, tt),
+    };
+    let later = timing(plan.cycle + 3)
+        .map(|t| soonest_step(robot, t, settings, None))
+        .unwrap_or((td, tt));
+    (now.0.min(td), later.0.min(td), now.1.min(later.1).min(tt))
 }
 
 /// Plan window `k` on `footholds` from `state` and decide its `next` foothold
@@ -507,7 +581,11 @@ pub fn plan_adjusted(
         Criterion::Touchdown(pr) => Some(pr.tau),
         Criterion::Capturable => None,
     };
-    let options = timings(&sc.robot, original.timing, settings, after);
+    let options = match prediction {
+        // The scheduled step can capture the state: no other step time is needed.
+        Some(pr) if after.is_some() && pr.scheduled_captures => vec![original.timing],
+        _ => timings(&sc.robot, original.timing, settings, after),
+    };
     let mut cands = candidates(&sc.robot, footholds, k, settings);
     // The nominal position is a candidate too, except with the scheduled timing of a cycle
     // replan, whose plan was made first.
@@ -664,11 +742,12 @@ pub struct PushReplan {
 /// re-anchored start (module documentation) and the touchdown criterion. `None` without a
 /// push.
 pub fn detect_push(
-    settings: &StepAdjustSettings,
+    scenario: &Scenario,
     active: &CyclePlan,
     tick: u64,
     measured: &Eta,
 ) -> Option<PushReplan> {
+    let settings = &scenario.step_adjustment;
     if tick < active.start_tick {
         return None;
     }
@@ -678,13 +757,34 @@ pub fn detect_push(
         return None;
     }
     let planned = active.eval(tau);
-    let prediction = Prediction::new(
-        &active.constraints,
+    let cons = &active.constraints;
+    let mut prediction = Prediction::new(
+        cons,
         tau,
         measured,
         active.dcm(tau, &planned),
         active.cop(tau, &planned),
     );
+    // The fall check's own test with the scheduled touchdown and one step (no height
+    // check here): other step times are worth their plans only when the scheduled step
+    // alone cannot capture the state. With the fall check's N steps the recovery failed
+    // more often (coman-push, random backward pushes: 16 of 20 survived against 17).
+    let scheduled = StanceInfo {
+        support: cons.support_polygon(tau),
+        contacts: Vec::new(),
+        stance: cons.current,
+        stance_side: active.footholds.support,
+        tau: (cons.phases.touchdown() - tau).max(0.0),
+        step_time: active.step_time_s,
+    };
+    prediction.scheduled_captures = check_fall(
+        &scenario.robot,
+        &scheduled,
+        1,
+        measured[2],
+        Some(prediction.xi),
+    )
+    .is_none();
     let err = prediction.error;
     let band = settings.dcm_band_m;
     if !(err.x.abs() > band || err.y.abs() > band) || !err.iter().all(|v| v.is_finite()) {
@@ -715,10 +815,10 @@ pub fn replan_in_step(
     measured: &Eta,
     recovery: &mut Recovery,
 ) -> Option<(CyclePlan, Foothold)> {
-    if recovery.replanned_window == Some(active.start_tick) {
+    if !recovery.may_replan(active.start_tick) {
         return None;
     }
-    let push = detect_push(&ctx.scenario.step_adjustment, active, tick, measured)?;
+    let push = detect_push(ctx.scenario, active, tick, measured)?;
     recovery.replanned_window = Some(active.start_tick);
     let before = *footholds.get(active.cycle + 2)?;
     plan_adjusted(

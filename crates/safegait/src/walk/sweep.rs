@@ -20,6 +20,7 @@ use crate::sim::push::{Push, PushDirection, PushSize};
 use super::generators::GeneratorSet;
 use super::runner::{Mode, WalkError, Walker};
 use super::scenario::Scenario;
+use super::step_adjust::soonest_touchdowns;
 
 /// Settings of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +65,10 @@ pub struct DirectionSweep {
     /// The analytic N-step capture ceiling (N = 1, 2, 3) of this push ([`capture_ceilings`]).
     #[serde(rename = "capture_ceiling_Ns")]
     pub capture_ceiling_ns: Option<[f64; 3]>,
+    /// The same ceiling with the soonest step the walk may take instead of the scheduled
+    /// one ([`soonest_step_ceilings`]); `None` without other step times.
+    #[serde(rename = "capture_ceiling_soonest_step_Ns")]
+    pub capture_ceiling_soonest_step_ns: Option<[f64; 3]>,
 }
 
 /// The largest impulse in `direction` after which the state is still N-step capturable
@@ -80,16 +85,52 @@ pub fn capture_ceilings(
     walker: &Walker<'_>,
     direction: PushDirection,
 ) -> Option<[f64; 3]> {
+    ceilings(scenario, walker, direction, false)
+}
+
+/// [`capture_ceilings`] with the soonest step push recovery may take
+/// ([`soonest_touchdowns`]: the first touchdown at the earliest of the
+/// step times of `[step_adjustment] step_times_s`, later steps at the shortest of them),
+/// as the fall check of such a walk uses it. `None` without other step times.
+pub fn soonest_step_ceilings(
+    scenario: &Scenario,
+    walker: &Walker<'_>,
+    direction: PushDirection,
+) -> Option<[f64; 3]> {
+    if scenario.step_adjustment.step_times_s.is_empty() {
+        return None;
+    }
+    ceilings(scenario, walker, direction, true)
+}
+
+fn ceilings(
+    scenario: &Scenario,
+    walker: &Walker<'_>,
+    direction: PushDirection,
+    soonest: bool,
+) -> Option<[f64; 3]> {
     let mass = scenario.mass_kg?;
     let plan = walker.active_plan()?;
     let tau = walker.time_s() - plan.start_s;
-    let tt = plan.step_time_s;
-    let td = plan.constraints.phases.touchdown();
+    let (tt, td) = (plan.step_time_s, plan.constraints.phases.touchdown());
+    // The base walk has no push yet: its replan inside the step is still to come.
+    let (td_now, td_next, tt_min) = if soonest {
+        soonest_touchdowns(
+            &scenario.robot,
+            &scenario.step_adjustment,
+            walker.footholds(),
+            plan,
+            tau,
+            true,
+        )
+    } else {
+        (td, td, tt)
+    };
     let f = &plan.footholds;
     let (center, yaw, side, left) = if tau < td {
-        (f.current, f.yaw[1], f.support, td - tau)
+        (f.current, f.yaw[1], f.support, td_now - tau)
     } else {
-        (f.next, f.yaw[2], f.support.other(), tt + td - tau)
+        (f.next, f.yaw[2], f.support.other(), tt + td_next - tau)
     };
     let w0 = scenario.robot.omega0();
     let mut robot = scenario.robot.clone();
@@ -107,7 +148,7 @@ pub fn capture_ceilings(
         stance: foot,
         stance_side: side,
         tau: left.max(0.0),
-        step_time: tt,
+        step_time: tt_min,
     };
     let xi = plan.dcm(tau, &plan.eval(tau));
     let u = direction.unit();
@@ -161,6 +202,7 @@ pub fn sweep_direction(
     let mut base = Walker::new(&quiet, bank, mode, false)?;
     base.run_until(settings.time_s);
     let capture_ceiling_ns = capture_ceilings(scenario, &base, direction);
+    let capture_ceiling_soonest_step_ns = soonest_step_ceilings(scenario, &base, direction);
     let mut trials = Vec::new();
     let mut trial = |j: f64, trials: &mut Vec<Trial>| -> bool {
         let mut w = base.clone();
@@ -188,6 +230,7 @@ pub fn sweep_direction(
             fails_without_push: true,
             trials,
             capture_ceiling_ns,
+            capture_ceiling_soonest_step_ns,
         });
     }
     let (mut lo, mut hi) = (0.0, settings.initial_ns.min(settings.max_ns));
@@ -203,6 +246,7 @@ pub fn sweep_direction(
                 fails_without_push: false,
                 trials,
                 capture_ceiling_ns,
+                capture_ceiling_soonest_step_ns,
             });
         }
         hi = (2.0 * hi).min(settings.max_ns);
@@ -221,5 +265,6 @@ pub fn sweep_direction(
         fails_without_push: false,
         trials,
         capture_ceiling_ns,
+        capture_ceiling_soonest_step_ns,
     })
 }
