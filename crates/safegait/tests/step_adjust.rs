@@ -12,7 +12,8 @@ mod step_adjust {
     use safegait::model::robot::Side;
     use safegait::util::rng::Rng;
     use safegait::walk::step_adjust::{
-        Prediction, StepAdjustSettings, SteppingRegion, candidates, rank, soonest_step,
+        Prediction, StepAdjustSettings, SteppingRegion, candidates, nearest_allowed, rank,
+        soonest_step,
     };
     use safegait::walk::{Foothold, GeneratorSet, Mode, Overrides, Scenario, walk_with};
 
@@ -121,7 +122,7 @@ mod step_adjust {
         let sc = stairs_with("");
         let robot = &sc.robot;
         let mut rng = Rng::new(17);
-        let mut checked = 0;
+        let (mut checked, mut projected) = (0, 0);
         for case in 0..60 {
             let side = if case % 2 == 0 {
                 Side::Right
@@ -196,6 +197,47 @@ mod step_adjust {
                 let d = (c.xy() - target).norm();
                 assert!(d >= last - 1e-12);
                 last = d;
+            }
+            // On a region and within reach (the checks below, written out).
+            let on_region = |c: &Vector3<f64>| {
+                let sole_y = robot.foot_y(side.other());
+                let corner = |a: f64, b: f64| {
+                    let d = turn(a, b);
+                    Vector2::new(c.x + d.x, c.y + d.y)
+                };
+                let corners = [
+                    corner(robot.foot_x_m.min, sole_y.min),
+                    corner(robot.foot_x_m.max, sole_y.min),
+                    corner(robot.foot_x_m.max, sole_y.max),
+                    corner(robot.foot_x_m.min, sole_y.max),
+                ];
+                regions.iter().any(|r| {
+                    (r.z_m - c.z).abs() < 1e-12 && corners.iter().all(|p| inside_ccw(&rect(r), *p))
+                })
+            };
+            // The nearest allowed point: the target clamped to the step limits in the
+            // support frame (turned back by the heading, y mirrored for left).
+            let w = Vector2::new(target.x - cur.x, target.y - cur.y);
+            let l = [
+                (cy * w.x + sy * w.y).clamp(robot.step_length_m.min, robot.step_length_m.max),
+                (sign * (-sy * w.x + cy * w.y))
+                    .clamp(robot.step_width_right_m.min, robot.step_width_right_m.max),
+            ];
+            let clamped = cur.xy() + turn(l[0], sign * l[1]).xy();
+            // `None` when its sole is on no region or a step of the window is out of reach
+            // (the grid candidates are refused likewise).
+            if let Some(p) = nearest_allowed(robot, &footholds, 0, &settings, target) {
+                {
+                    assert!(
+                        (p.xy() - clamped).norm() < 1e-9,
+                        "case {case}: {p:?} {clamped:?}"
+                    );
+                    assert!((p.xy() - target).norm() <= nearest + 1e-12);
+                    assert!(on_region(&p), "case {case}: {p:?} is not on a region");
+                    projected += 1;
+                }
+            }
+            for c in &cands {
                 // The whole sole inside one region, standing at its height.
                 let sole_y = robot.foot_y(side.other());
                 let corner = |a: f64, b: f64| {
@@ -233,6 +275,10 @@ mod step_adjust {
             }
         }
         assert!(checked > 100, "only {checked} candidates checked");
+        assert!(
+            projected > 10,
+            "only {projected} nearest allowed points checked"
+        );
     }
 
     /// RK4 of `d/dt x = f(x)` from 0 to `t`.
@@ -352,12 +398,12 @@ mod step_adjust {
 
     #[test]
     fn a_shorter_step_time_is_used_verified_and_recorded_when_it_helps() {
-        // coman-push pushed forward with 18 N s at 4.4 s: the cycle replan at 4.8 s finds
+        // coman-push pushed forward with 19 N s at 4.4 s: the cycle replan at 4.8 s finds
         // no capturable foothold at the scheduled 0.8 s and takes a 0.5 s step.
         let sc = coman_push_with(
             "[step_adjustment]\nstep_times_s = [0.5]\n",
             4.4,
-            18.0,
+            19.0,
             "forward",
         );
         assert_eq!(sc.step_adjustment.step_times_s, vec![0.5]);

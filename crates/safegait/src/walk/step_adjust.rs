@@ -362,41 +362,18 @@ pub fn candidates(
     k: usize,
     settings: &StepAdjustSettings,
 ) -> Vec<Vector3<f64>> {
-    let (Some(prev), Some(cur), Some(nom)) =
-        (footholds.get(k), footholds.get(k + 1), footholds.get(k + 2))
-    else {
+    let Some(cur) = footholds.get(k + 1) else {
         return Vec::new();
     };
-    let (c, n) = (cur.pos(), nom.pos());
     let grid = |iv: Interval| -> Vec<f64> {
         let h = settings.grid_m.max(1e-3);
         let count = ((iv.max - iv.min) / h + 1e-9).floor() as usize;
         (0..=count).map(|i| iv.min + i as f64 * h).collect()
     };
-    let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
     let mut out = Vec::new();
     for lx in grid(robot.step_length_m) {
         for ly in grid(robot.step_width(cur.side)) {
-            let xy = Vector2::new(c.x + lx * ax[0] + ly * ay[0], c.y + lx * ax[1] + ly * ay[1]);
-            let z = if settings.regions.is_empty() {
-                Some(n.z)
-            } else {
-                settings
-                    .regions
-                    .iter()
-                    .find(|r| r.holds_sole(&sole_at(robot, nom, Vector3::new(xy.x, xy.y, r.z_m))))
-                    .map(|r| r.z_m)
-            };
-            let Some(z) = z else { continue };
-            let p = Vector3::new(xy.x, xy.y, z);
-            let window = Footholds {
-                previous: prev.pos(),
-                current: c,
-                next: p,
-                support: cur.side,
-                yaw: [prev.yaw, cur.yaw, nom.yaw],
-            };
-            if (p - n).norm() > 1e-12 && check_reach(robot, &window).is_ok() {
+            if let Some(p) = allowed_at(robot, footholds, k, settings, [lx, ly]) {
                 out.push(p);
             }
         }
@@ -404,7 +381,73 @@ pub fn candidates(
     out
 }
 
-/// The sole of foothold `f` (its side and heading) moved to `p`.
+/// The point of the robot's step limits nearest `target` (the DCM-offset foothold,
+/// [`Prediction::target`]): `target` clamped to the limits in the support foot's frame,
+/// which is the nearest point of that rectangle, so no grid candidate of [`candidates`]
+/// is nearer. Kept under the same conditions as a grid candidate (a stepping region holds
+/// its sole, both steps within reach, not the nominal foothold); `None` otherwise. A
+/// decision ranks it with the grid, so the best-ranked foothold does not depend on the
+/// grid's spacing when the target's clamp is allowed.
+pub fn nearest_allowed(
+    robot: &Robot,
+    footholds: &[Foothold],
+    k: usize,
+    settings: &StepAdjustSettings,
+    target: Vector2<f64>,
+) -> Option<Vector3<f64>> {
+    let cur = footholds.get(k + 1)?;
+    let c = cur.pos().xy();
+    let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
+    let d = target - c;
+    let lx = d.x * ax[0] + d.y * ax[1];
+    let ly = d.x * ay[0] + d.y * ay[1];
+    let (sx, sy) = (robot.step_length_m, robot.step_width(cur.side));
+    let l = [lx.clamp(sx.min, sx.max), ly.clamp(sy.min, sy.max)];
+    allowed_at(robot, footholds, k, settings, l)
+}
+
+/// The foothold at offset `l` (m, along and across the support foot `footholds[k + 1]`)
+/// for `footholds[k + 2]`, when it is allowed: at the height of the stepping region that
+/// holds its sole (the nominal height without regions), with both steps of the window
+/// within reach ([`check_reach`]), and not the nominal foothold itself.
+fn allowed_at(
+    robot: &Robot,
+    footholds: &[Foothold],
+    k: usize,
+    settings: &StepAdjustSettings,
+    l: [f64; 2],
+) -> Option<Vector3<f64>> {
+    let (prev, cur, nom) = (
+        footholds.get(k)?,
+        footholds.get(k + 1)?,
+        footholds.get(k + 2)?,
+    );
+    let (c, n) = (cur.pos(), nom.pos());
+    let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
+    let xy = Vector2::new(
+        c.x + l[0] * ax[0] + l[1] * ay[0],
+        c.y + l[0] * ax[1] + l[1] * ay[1],
+    );
+    let z = if settings.regions.is_empty() {
+        n.z
+    } else {
+        settings
+            .regions
+            .iter()
+            .find(|r| r.holds_sole(&sole_at(robot, nom, Vector3::new(xy.x, xy.y, r.z_m))))?
+            .z_m
+    };
+    let p = Vector3::new(xy.x, xy.y, z);
+    let window = Footholds {
+        previous: prev.pos(),
+        current: c,
+        next: p,
+        support: cur.side,
+        yaw: [prev.yaw, cur.yaw, nom.yaw],
+    };
+    ((p - n).norm() > 1e-12 && check_reach(robot, &window).is_ok()).then_some(p)
+}
+
 fn sole_at(robot: &Robot, f: &Foothold, p: Vector3<f64>) -> Foot {
     Foot {
         center: p,
@@ -595,6 +638,10 @@ pub fn plan_adjusted(
     let planned_first = |p: &Vector3<f64>, t: &StepTiming| {
         nominal.is_some() && *t == original.timing && (p - original.pos()).norm() <= 1e-12
     };
+    // Candidates ranked (the largest list over the timings), with a cycle replan's nominal
+    // plan when it is not among them.
+    let with_nominal_first = usize::from(nominal.is_some() && options.len() == 1);
+    let mut ranked = cands.len() + with_nominal_first;
     let mut best: Option<(f64, bool, Foothold, CyclePlan)> = None;
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
@@ -606,8 +653,18 @@ pub fn plan_adjusted(
             }
             None => original.pos().xy(),
         };
-        rank(&mut cands, target);
-        let best_ranked = cands.iter().filter(|p| !planned_first(p, timing));
+        // The candidates of the previous timing left their last try in `footholds`.
+        footholds[k + 2] = original;
+        let mut ranked_here = cands.clone();
+        if prediction.is_some()
+            && let Some(p) = nearest_allowed(&sc.robot, footholds, k, settings, target)
+            && ranked_here.iter().all(|q| (q - p).norm() > 1e-9)
+        {
+            ranked_here.push(p);
+        }
+        ranked = ranked.max(ranked_here.len() + with_nominal_first);
+        rank(&mut ranked_here, target);
+        let best_ranked = ranked_here.iter().filter(|p| !planned_first(p, timing));
         for p in best_ranked.take(settings.max_plans.max(1)) {
             tried += 1;
             let mut f = original;
@@ -634,7 +691,6 @@ pub fn plan_adjusted(
     }
     footholds[k + 2] = original;
     let with_nominal = usize::from(nominal.is_some());
-    let ranked = cands.len() + usize::from(nominal.is_some() && options.len() == 1);
     let why = match &nominal {
         Some((Ok(_), Some(s))) => format!("nominal foothold: {}", criterion.describe(*s)),
         Some((Ok(_), None)) => "the nominal plan did not verify".to_string(),
