@@ -198,7 +198,7 @@ mod step_adjust {
                 assert!(d >= last - 1e-12);
                 last = d;
             }
-            // On a region and within reach (the checks below, written out).
+            // The whole sole inside one region, standing at its height.
             let on_region = |c: &Vector3<f64>| {
                 let sole_y = robot.foot_y(side.other());
                 let corner = |a: f64, b: f64| {
@@ -238,21 +238,8 @@ mod step_adjust {
                 }
             }
             for c in &cands {
-                // The whole sole inside one region, standing at its height.
-                let sole_y = robot.foot_y(side.other());
-                let corner = |a: f64, b: f64| {
-                    let d = turn(a, b);
-                    Vector2::new(c.x + d.x, c.y + d.y)
-                };
-                let corners = [
-                    corner(robot.foot_x_m.min, sole_y.min),
-                    corner(robot.foot_x_m.max, sole_y.min),
-                    corner(robot.foot_x_m.max, sole_y.max),
-                    corner(robot.foot_x_m.min, sole_y.max),
-                ];
                 assert!(
-                    regions.iter().any(|r| (r.z_m - c.z).abs() < 1e-12
-                        && corners.iter().all(|p| inside_ccw(&rect(r), *p))),
+                    on_region(c),
                     "case {case}: candidate {c:?} is not on a region"
                 );
                 // Within reach of the support foot (support frame: turned back by its
