@@ -21,13 +21,16 @@
 //!   and within reach, `check_reach`, for both steps of the window) are ranked without
 //!   planning ([`rank`]) by their distance from the nominal foothold moved by the DCM error
 //!   grown to touchdown ([`Prediction::target`]; the nominal foothold itself when the sole
-//!   can hold the error). Only the best [`StepAdjustSettings::max_plans`] are planned by
+//!   can hold the error); that target clamped to the reach is a candidate too
+//!   ([`nearest_allowed`]). Only the best [`StepAdjustSettings::max_plans`] are planned by
 //!   the walk's own generator (so each is verified on the 1 ms grid against the rows of
 //!   the footholds actually used) and judged by a [`Criterion`]; a plan that does not
 //!   verify is never chosen. Optionally other step durations are tried too
-//!   ([`StepAdjustSettings::step_times_s`]). The next window does the same for its own
-//!   `next` foothold, so a push that one step cannot absorb is recovered in two or three
-//!   adjusted steps.
+//!   ([`StepAdjustSettings::step_times_s`]), inside the step only when the scheduled step
+//!   cannot capture the pushed state ([`Prediction::scheduled_captures`]); the walk's fall
+//!   check then counts the soonest step ([`soonest_touchdowns`]). The next window does the
+//!   same for its own `next` foothold, so a push that one step cannot absorb is recovered
+//!   in two or three adjusted steps.
 //!
 //! A search, not footholds as QP variables: the one- and zero-step rows are linear in the
 //! foothold, but the support polygons, the support height of omega (eq. 8), the phase
@@ -502,8 +505,10 @@ fn timings(
 /// The step the walk could still take soonest, for the fall check
 /// ([`crate::sim::fall::check_fall`]: "no footstep it could still take"): the earliest
 /// touchdown (local time of a window) and the shortest step duration among the step
-/// timings a decision may give a step scheduled as `scheduled` ([`timings`]; with `after`
-/// the local time of a replan inside the step, only touchdowns still ahead of it). Without
+/// timings a decision may give a step scheduled as `scheduled`: the scheduled one and
+/// [`StepAdjustSettings::step_times_s`]; with `after` the local time of a replan inside
+/// the step, only touchdowns still ahead of it whose swing, from the scheduled lift-off,
+/// is no shorter than the shortest single support of those timings. Without
 /// [`StepAdjustSettings::step_times_s`] this is the scheduled step.
 pub fn soonest_step(
     robot: &Robot,
