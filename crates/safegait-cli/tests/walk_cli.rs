@@ -330,6 +330,16 @@ fn push_sweep_reports_closed_and_open_loop_per_direction() {
     for w in times.windows(2) {
         assert!((w[1] - w[0] - 0.8 / 3.0).abs() <= 1e-3, "{times:?}");
     }
+    for p in phases {
+        let d = &p["directions"]["left"];
+        assert_eq!(d["capture_ceiling_Ns"].as_array().map(|a| a.len()), Some(3));
+        assert_eq!(
+            d["capture_ceiling_soonest_step_Ns"]
+                .as_array()
+                .map(|a| a.len()),
+            Some(3)
+        );
+    }
     let min = &v["minimum_over_phases"]["left"];
     for mode in ["closed_loop", "open_loop"] {
         let all: Vec<f64> = phases
@@ -441,5 +451,15 @@ fn step_adjustment_flags_ceilings_and_adjustments_csv() {
     let c: Vec<f64> = c.iter().map(|x| x.as_f64().expect("number")).collect();
     assert_eq!(c.len(), 3);
     assert!(c[0] > 0.0 && c[0] <= c[1] && c[1] <= c[2], "{c:?}");
+    // coman-push offers shorter steps: the soonest-step ceiling is at least the scheduled
+    // one for every N (an earlier touchdown only enlarges the viable region).
+    let s = v["directions"]["backward"]["capture_ceiling_soonest_step_Ns"]
+        .as_array()
+        .expect("soonest-step ceilings");
+    let s: Vec<f64> = s.iter().map(|x| x.as_f64().expect("number")).collect();
+    assert_eq!(s.len(), 3);
+    for (a, b) in s.iter().zip(&c) {
+        assert!(a >= b, "{s:?} {c:?}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
