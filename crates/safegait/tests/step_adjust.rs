@@ -540,7 +540,6 @@ mod step_adjust {
         // duration T and double-support share r touches down at T (1 - r / 2), the swing
         // lifts off at T r / 2 and lasts T (1 - r).
         let sc = Scenario::resolve("stairs", &Overrides::default()).expect("scenario");
-        let robot = &sc.robot;
         let scheduled = sc.footholds[3].timing;
         let (t0, r) = (scheduled.step_time_s, scheduled.double_support_ratio);
         let td = |t: f64| t * (1.0 - 0.5 * r);
@@ -548,7 +547,7 @@ mod step_adjust {
             |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12;
         let none = StepAdjustSettings::default();
         assert!(near(
-            soonest_step(robot, scheduled, &none, Some(0.1)),
+            soonest_step(scheduled, &none, Some(0.1)),
             (td(t0), t0)
         ));
         let fast = StepAdjustSettings {
@@ -556,10 +555,7 @@ mod step_adjust {
             ..StepAdjustSettings::default()
         };
         // A cycle replan starts a whole new step: the shortest one.
-        assert!(near(
-            soonest_step(robot, scheduled, &fast, None),
-            (td(0.4), 0.4)
-        ));
+        assert!(near(soonest_step(scheduled, &fast, None), (td(0.4), 0.4)));
         // Inside the step the swing already lifted off at t0 r / 2; it may not last less
         // than the fastest single support offered, 0.4 (1 - r).
         let lift_off = 0.5 * r * t0;
@@ -574,14 +570,11 @@ mod step_adjust {
             expected.0 < td(t0),
             "the 0.5 s step must be allowed on the stairs"
         );
-        assert!(near(
-            soonest_step(robot, scheduled, &fast, Some(0.1)),
-            expected
-        ));
+        assert!(near(soonest_step(scheduled, &fast, Some(0.1)), expected));
         // A touchdown already due (two ticks) is not offered.
         let late = td(0.5) - 0.001;
         assert!(near(
-            soonest_step(robot, scheduled, &fast, Some(late)),
+            soonest_step(scheduled, &fast, Some(late)),
             (td(t0), t0)
         ));
     }

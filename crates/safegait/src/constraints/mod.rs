@@ -25,7 +25,7 @@ use std::fmt;
 use serde::Serialize;
 
 use crate::model::footholds::Footholds;
-use crate::model::robot::{Interval, Robot, Side};
+use crate::model::robot::{Interval, Robot, Side, StepTiming};
 use crate::model::state::Eta;
 use geometry::{Foot, Polygon};
 
@@ -386,9 +386,14 @@ impl PhaseTimes {
 
     /// From the robot's T and T_d.
     pub fn of(robot: &Robot) -> Self {
+        Self::of_timing(&StepTiming::of(robot))
+    }
+
+    /// From a step's T and DS ratio (`T_d = ratio T`).
+    pub fn of_timing(timing: &StepTiming) -> Self {
         PhaseTimes {
-            step_time: robot.step_time_s,
-            ds_time: robot.double_support_time_s(),
+            step_time: timing.step_time_s,
+            ds_time: timing.double_support_ratio * timing.step_time_s,
         }
     }
 

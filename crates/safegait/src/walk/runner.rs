@@ -791,7 +791,6 @@ impl<'a> Walker<'a> {
         // the step is still to come.
         let (td_now, td_next, tt_min) = if self.adjusting() {
             soonest_touchdowns(
-                &self.scenario.robot,
                 &self.scenario.step_adjustment,
                 &self.footholds,
                 plan,

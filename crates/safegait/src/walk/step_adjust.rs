@@ -472,13 +472,27 @@ fn arr(p: Vector3<f64>) -> [f64; 3] {
 /// lift-off to that touchdown) is no shorter than the shortest single support of the
 /// timings offered (the robot's fastest swing, as the step times given declare it).
 fn timings(
-    robot: &Robot,
     scheduled: StepTiming,
     settings: &StepAdjustSettings,
     after: Option<f64>,
 ) -> Vec<StepTiming> {
-    let phases = |t: &StepTiming| PhaseTimes::of(&t.apply(robot));
-    let with = |t: f64| StepTiming {
+    let mut out: Vec<StepTiming> = Vec::new();
+    for timing in offered(scheduled, settings, after) {
+        if !out.contains(&timing) {
+            out.push(timing);
+        }
+    }
+    out
+}
+
+/// [`timings`] in file order, repeats included, without allocating (the fall check asks
+/// every tick).
+fn offered(
+    scheduled: StepTiming,
+    settings: &StepAdjustSettings,
+    after: Option<f64>,
+) -> impl Iterator<Item = StepTiming> + '_ {
+    let with = move |t: f64| StepTiming {
         step_time_s: t,
         double_support_ratio: scheduled.double_support_ratio,
     };
@@ -486,20 +500,18 @@ fn timings(
     let fastest_swing = settings
         .step_times_s
         .iter()
-        .map(|&t| single(phases(&with(t))))
-        .fold(single(phases(&scheduled)), f64::min);
-    let lift_off = 0.5 * phases(&scheduled).ds_time;
-    let mut out = vec![scheduled];
-    for &t in &settings.step_times_s {
-        let timing = with(t);
-        let td = phases(&timing).touchdown();
-        let allowed = after
-            .is_none_or(|tau| td > tau + 2.0 * TICK_S && td - lift_off >= fastest_swing - 1e-9);
-        if !out.contains(&timing) && allowed {
-            out.push(timing);
-        }
-    }
-    out
+        .map(|&t| single(PhaseTimes::of_timing(&with(t))))
+        .fold(single(PhaseTimes::of_timing(&scheduled)), f64::min);
+    let lift_off = 0.5 * PhaseTimes::of_timing(&scheduled).ds_time;
+    let others = settings
+        .step_times_s
+        .iter()
+        .map(move |&t| with(t))
+        .filter(move |t| {
+            let td = PhaseTimes::of_timing(t).touchdown();
+            after.is_none_or(|tau| td > tau + 2.0 * TICK_S && td - lift_off >= fastest_swing - 1e-9)
+        });
+    std::iter::once(scheduled).chain(others)
 }
 
 /// The step the walk could still take soonest, for the fall check
@@ -511,14 +523,12 @@ fn timings(
 /// is no shorter than the shortest single support of those timings. Without
 /// [`StepAdjustSettings::step_times_s`] this is the scheduled step.
 pub fn soonest_step(
-    robot: &Robot,
     scheduled: StepTiming,
     settings: &StepAdjustSettings,
     after: Option<f64>,
 ) -> (f64, f64) {
-    timings(robot, scheduled, settings, after)
-        .iter()
-        .map(|t| (PhaseTimes::of(&t.apply(robot)).touchdown(), t.step_time_s))
+    offered(scheduled, settings, after)
+        .map(|t| (PhaseTimes::of_timing(&t).touchdown(), t.step_time_s))
         .fold((f64::INFINITY, f64::INFINITY), |(a, b), (td, tt)| {
             (a.min(td), b.min(tt))
         })
@@ -530,7 +540,6 @@ pub fn soonest_step(
 /// the step after it in the next window's own local time, and the shortest step duration;
 /// never later than the plan's own.
 pub fn soonest_touchdowns(
-    robot: &Robot,
     settings: &StepAdjustSettings,
     footholds: &[Foothold],
     plan: &CyclePlan,
@@ -540,11 +549,11 @@ pub fn soonest_touchdowns(
     let (td, tt) = (plan.constraints.phases.touchdown(), plan.step_time_s);
     let timing = |i: usize| footholds.get(i).map(|f| f.timing);
     let now = match timing(plan.cycle + 2) {
-        Some(t) if open => soonest_step(robot, t, settings, Some(tau)),
+        Some(t) if open => soonest_step(t, settings, Some(tau)),
         _ => (td, tt),
     };
     let later = timing(plan.cycle + 3)
-        .map(|t| soonest_step(robot, t, settings, None))
+        .map(|t| soonest_step(t, settings, None))
         .unwrap_or((td, tt));
     (now.0.min(td), later.0.min(td), now.1.min(later.1).min(tt))
 }
@@ -632,7 +641,7 @@ pub fn plan_adjusted(
     let options = match prediction {
         // The scheduled step can capture the state: no other step time is needed.
         Some(pr) if after.is_some() && pr.scheduled_captures => vec![original.timing],
-        _ => timings(&sc.robot, original.timing, settings, after),
+        _ => timings(original.timing, settings, after),
     };
     let mut cands = candidates(&sc.robot, footholds, k, settings);
     // The nominal position is a candidate too, except with the scheduled timing of a cycle
@@ -653,7 +662,7 @@ pub fn plan_adjusted(
     'timings: for timing in &options {
         let target = match prediction {
             Some(pr) => {
-                let td = PhaseTimes::of(&timing.apply(&sc.robot)).touchdown();
+                let td = PhaseTimes::of_timing(timing).touchdown();
                 pr.target(original.pos(), td)
             }
             None => original.pos().xy(),
@@ -826,6 +835,11 @@ pub fn detect_push(
         active.dcm(tau, &planned),
         active.cop(tau, &planned),
     );
+    let err = prediction.error;
+    let band = settings.dcm_band_m;
+    if !(err.x.abs() > band || err.y.abs() > band) || !err.iter().all(|v| v.is_finite()) {
+        return None;
+    }
     // The fall check's own test with the scheduled touchdown and one step (no height
     // check here): other step times are worth their plans only when the scheduled step
     // alone cannot capture the state. With the fall check's N steps the recovery failed
@@ -846,13 +860,8 @@ pub fn detect_push(
         Some(prediction.xi),
     )
     .is_none();
-    let err = prediction.error;
-    let band = settings.dcm_band_m;
-    if !(err.x.abs() > band || err.y.abs() > band) || !err.iter().all(|v| v.is_finite()) {
-        return None;
-    }
     // The DCM error at the window's start that grows into `err` at tau (d/dt e = omega e).
-    let omega = active.constraints.true_omega(tau, &planned);
+    let omega = cons.true_omega(tau, &planned);
     let mut start = active.eval(0.0);
     let gain = omega * (-omega * tau).exp();
     start[3] += gain * err.x;

@@ -116,7 +116,6 @@ fn ceilings(
     // The base walk has no push yet: its replan inside the step is still to come.
     let (td_now, td_next, tt_min) = if soonest {
         soonest_touchdowns(
-            &scenario.robot,
             &scenario.step_adjustment,
             walker.footholds(),
             plan,
