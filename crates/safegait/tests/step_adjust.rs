@@ -579,6 +579,45 @@ mod step_adjust {
         ));
     }
 
+    /// coman-push with step times [0.5, 0.4] pushed backward with `impulse_ns` at
+    /// `time_s`, walked in closed loop with samples: it must not fall, must stop and must
+    /// violate no row.
+    fn survived_with_step_times(
+        time_s: f64,
+        impulse_ns: f64,
+    ) -> (Scenario, safegait::walk::WalkResult) {
+        let sc = coman_push_with(
+            "[step_adjustment]\nstep_times_s = [0.5, 0.4]\n",
+            time_s,
+            impulse_ns,
+            "backward",
+        );
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert_eq!(s.violation_max_dense, 0.0);
+        (sc, res)
+    }
+
+    /// The scheduled step duration of the window holding sample `at`, and the time left
+    /// from `at` to its scheduled touchdown (`T (1 - r/2)` after the window's start, eq. 18).
+    fn scheduled_step_at(
+        sc: &Scenario,
+        res: &safegait::walk::WalkResult,
+        at: &safegait::walk::Sample,
+    ) -> (f64, f64) {
+        let p = res
+            .plans
+            .iter()
+            .rev()
+            .find(|p| p.cycle == at.cycle && p.start_s <= at.t)
+            .expect("its plan");
+        let timing = sc.footholds[p.cycle + 2].timing;
+        let (tt, r) = (timing.step_time_s, timing.double_support_ratio);
+        (tt, tt * (1.0 - 0.5 * r) - (at.t - p.start_s))
+    }
+
     #[test]
     fn a_push_the_scheduled_step_cannot_capture_is_survived_with_a_shorter_step() {
         // coman-push pushed backward with 15.7 N s early in single support (4.12 s): with
@@ -591,17 +630,8 @@ mod step_adjust {
             without.summary.fell,
             "the scheduled step time cannot capture it"
         );
-        let sc = coman_push_with(
-            "[step_adjustment]\nstep_times_s = [0.5, 0.4]\n",
-            4.12,
-            15.7,
-            "backward",
-        );
-        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
-        let res = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
+        let (sc, res) = survived_with_step_times(4.12, 15.7);
         let s = &res.summary;
-        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
-        assert_eq!(s.violation_max_dense, 0.0);
         // Right after the push the DCM is behind Koolen's N-step reach with the time left
         // to the scheduled touchdown, `r_min + l_min sum_{i<N} e^{-w_lo (tau + i T)}`
         // (written out here, not the crate's region): a fall check that only knew the
@@ -613,15 +643,7 @@ mod step_adjust {
             .find(|x| x.t >= 4.12 - 1e-9)
             .expect("the sample at the push");
         assert_eq!(at.phase, "ss1", "a push in single support");
-        let p = res
-            .plans
-            .iter()
-            .rev()
-            .find(|p| p.cycle == at.cycle && p.start_s <= at.t)
-            .expect("its plan");
-        let timing = sc.footholds[p.cycle + 2].timing;
-        let (tt, r) = (timing.step_time_s, timing.double_support_ratio);
-        let tau = tt * (1.0 - 0.5 * r) - (at.t - p.start_s);
+        let (tt, tau) = scheduled_step_at(&sc, &res, at);
         let w = robot.omega_per_s.min;
         let reach = robot.foot_x_m.min
             + (0..sc.sim.capture_steps)
@@ -655,5 +677,52 @@ mod step_adjust {
             assert_eq!(a.step_time_s, a.original_step_time_s, "{a:?}");
             assert_eq!(a.candidates, 1, "{a:?}");
         }
+    }
+
+    #[test]
+    fn the_step_time_gate_asks_with_the_measured_omega() {
+        // coman-push with its step times [0.5, 0.4], pushed backward with 15.655 N s at
+        // 1.093 s. Right after the push the DCM is inside the 1-step region of the
+        // scheduled 0.8 s step with the robot's lowest omega (eq. 10), and outside it with
+        // the omega measured then: the decision, asking with the measured one, tries the
+        // other step times, steps back with a 0.5 s step and the walk stops. (Asked with the
+        // lowest omega it kept the 0.8 s step and fell at the touchdown.)
+        let (sc, res) = survived_with_step_times(1.093, 15.655);
+        let s = &res.summary;
+        let a = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.trigger == "push_detected")
+            .expect("the push is detected");
+        assert_eq!(a.step_time_s, 0.5, "{a:?}");
+        assert!(
+            a.adjusted.expect("a foot moved")[0] < a.original[0],
+            "{a:?}"
+        );
+        let at = res
+            .samples
+            .iter()
+            .find(|x| (x.t - a.time_s).abs() < 5e-4)
+            .expect("the sample of the decision");
+        assert_eq!(at.phase, "ss1", "a push in single support");
+        let (tt, tau) = scheduled_step_at(&sc, &res, at);
+        assert_eq!(tt, 0.8);
+        // The back edge of the 1-step region (the sole's back edge plus the longest
+        // backward step shrunk by e^{-w tau}), written out here rather than taken from the
+        // crate.
+        let robot = &sc.robot;
+        let back = |w: f64| robot.foot_x_m.min + robot.step_length_m.min * (-w * tau).exp();
+        let x = at.dcm[0] - at.stance[0];
+        assert!(
+            x >= back(robot.omega_per_s.min),
+            "inside with the lowest omega: {x} against {}",
+            back(robot.omega_per_s.min)
+        );
+        assert!(
+            x < back(at.omega),
+            "outside with the measured omega {}: {x} against {}",
+            at.omega,
+            back(at.omega)
+        );
     }
 }

@@ -128,11 +128,22 @@ pub struct StanceInfo<'a> {
 /// stance foot's frame and turned with it: a point `p` is inside when `d + R(-yaw)(p - d)`
 /// is).
 pub fn stance_region(robot: &Robot, info: &StanceInfo<'_>, n_steps: usize) -> [Interval; 2] {
+    stance_region_with(robot, info, n_steps, robot.omega_per_s)
+}
+
+/// [`stance_region`] united over the omega values of `omega` instead of the robot's bounds
+/// of eq. (10) (a single value when omega is measured).
+pub fn stance_region_with(
+    robot: &Robot,
+    info: &StanceInfo<'_>,
+    n_steps: usize,
+    omega: Interval,
+) -> [Interval; 2] {
     let side = info.stance_side;
     let rx = viable_capture_region(
         robot.foot_x_m,
         |_| robot.step_length_m,
-        robot.omega_per_s,
+        omega,
         n_steps,
         info.tau,
         info.step_time,
@@ -146,7 +157,7 @@ pub fn stance_region(robot: &Robot, info: &StanceInfo<'_>, n_steps: usize) -> [I
                 robot.step_width(side.other())
             }
         },
-        robot.omega_per_s,
+        omega,
         n_steps,
         info.tau,
         info.step_time,
@@ -179,10 +190,32 @@ pub fn check_fall(
     let Some(xi) = dcm.filter(|v| v.iter().all(|x| x.is_finite())) else {
         return Some(FallReason::NotViable);
     };
-    if info.support.max_violation(xi) <= 0.0 {
+    if captures(robot, info, n_steps, xi, robot.omega_per_s) {
         return None;
     }
     let region = stance_region(robot, info, n_steps);
+    Some(FallReason::DcmOutsideCaptureRegion {
+        dcm: [xi.x, xi.y],
+        region: [
+            [region[0].min, region[0].max],
+            [region[1].min, region[1].max],
+        ],
+    })
+}
+
+/// The DCM test of [`check_fall`] with omega in `omega`: `xi` is inside the support region
+/// or the `n_steps` viable capture region of the stance foot ([`stance_region_with`]).
+pub fn captures(
+    robot: &Robot,
+    info: &StanceInfo<'_>,
+    n_steps: usize,
+    xi: Vector2<f64>,
+    omega: Interval,
+) -> bool {
+    if info.support.max_violation(xi) <= 0.0 {
+        return true;
+    }
+    let region = stance_region_with(robot, info, n_steps, omega);
     // The region is built in the stance foot's frame (its heading included).
     let q = if info.stance.yaw == 0.0 {
         [xi.x, xi.y]
@@ -191,16 +224,7 @@ pub fn check_fall(
         let l = info.stance.to_local(xi);
         [c.x + l.x, c.y + l.y]
     };
-    if region[0].contains(q[0], 0.0) && region[1].contains(q[1], 0.0) {
-        return None;
-    }
-    Some(FallReason::DcmOutsideCaptureRegion {
-        dcm: [xi.x, xi.y],
-        region: [
-            [region[0].min, region[0].max],
-            [region[1].min, region[1].max],
-        ],
-    })
+    region[0].contains(q[0], 0.0) && region[1].contains(q[1], 0.0)
 }
 
 /// True when the robot has stopped on `foot`: speed below `speed_tol` and the DCM inside

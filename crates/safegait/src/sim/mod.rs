@@ -20,7 +20,8 @@ pub mod vhip;
 
 pub use controller::{Command, Gains, Reference, control, project_onto_polygon};
 pub use fall::{
-    FallReason, StanceInfo, check_fall, is_stopped, stance_region, viable_capture_region,
+    FallReason, StanceInfo, captures, check_fall, is_stopped, stance_region, stance_region_with,
+    viable_capture_region,
 };
 pub use push::{Push, PushDirection, PushSize};
 pub use vhip::{Vhip, VhipInput, VhipState};

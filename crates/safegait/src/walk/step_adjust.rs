@@ -48,7 +48,7 @@ use crate::constraints::{Constraints, PhaseTimes};
 use crate::model::robot::{Interval, Robot};
 use crate::model::{Eta, Footholds, reach::check_reach, vhip};
 use crate::plan::Outcome;
-use crate::sim::fall::{StanceInfo, check_fall};
+use crate::sim::fall::{StanceInfo, captures};
 
 use super::footsteps::{Foothold, StepTiming};
 use super::generators::GeneratorSet;
@@ -194,7 +194,7 @@ pub struct Prediction {
     pub vertical: [f64; 2],
     /// The scheduled step can still capture the measured state: its DCM is inside the
     /// support or the 1-step viable capture region of the fall check with the scheduled
-    /// touchdown ([`detect_push`]). When it is, a decision keeps the scheduled step time;
+    /// touchdown and the measured omega ([`detect_push`]). When it is, a decision keeps the scheduled step time;
     /// other step times ([`StepAdjustSettings::step_times_s`]) are tried only when not.
     pub scheduled_captures: bool,
 }
@@ -327,8 +327,14 @@ impl Criterion {
 /// start corrects the horizontal state only; a plan with another step time compresses the
 /// height profile of a step up or down, and a height reference that jumps at the push time
 /// asks for a vertical acceleration the tracking cannot give before the touchdown (the
-/// height limits, eq. 23, then fail). The scheduled timing's replans stay within 1e-3 m.
-const VERTICAL_MISMATCH_M: f64 = 5e-3;
+/// height limits, eq. 23, then fail). Moving the foothold alone changes the height
+/// profile too (the skill is expressed in the footholds' frame): a forward push on the
+/// stairs' landing asked for a foothold 0.25 m ahead whose plan differs by 0.5 mm in
+/// height and 25 mm/s in vertical velocity (6.6 mm in all); with 5 mm every such
+/// candidate was refused and the walk fell. 1 cm keeps them and still refuses the
+/// compressed steps (random-phase pushes, docs/performance.md, "Push recovery"; 5 cm
+/// made coman-push fall more often).
+const VERTICAL_MISMATCH_M: f64 = 1e-2;
 
 /// Scores below the nominal plan's by less than this do not move a foot (m).
 const MIN_GAIN_M: f64 = 1e-3;
@@ -657,6 +663,10 @@ pub fn plan_adjusted(
     let with_nominal_first = usize::from(nominal.is_some() && options.len() == 1);
     let mut ranked = cands.len() + with_nominal_first;
     let mut best: Option<(f64, bool, Foothold, CyclePlan)> = None;
+    // A replan inside the step that planned the nominal foothold: its score and plan,
+    // kept apart from `best` so that a foothold that does not move is never handed the
+    // plan of one that does.
+    let mut kept: Option<(f64, CyclePlan)> = None;
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
     'timings: for timing in &options {
@@ -693,6 +703,11 @@ pub fn plan_adjusted(
             };
             if f == original {
                 nominal_score = Some(score);
+                kept = Some((score, planned));
+                if ok {
+                    break 'timings;
+                }
+                continue;
             }
             if ok {
                 best = Some((score, true, f, planned));
@@ -731,8 +746,9 @@ pub fn plan_adjusted(
         search_ms: t0.elapsed().as_secs_f64() * 1e3,
         reason,
     };
-    match best {
-        Some((score, ok, f, plan)) if (ok || gain(score)) && f != original => {
+    // `best` never holds the nominal foothold (that is `kept`).
+    match (best.filter(|b| b.1 || gain(b.0)), kept) {
+        (Some((score, ok, f, plan)), _) => {
             footholds[k + 2] = f;
             let moved = (f.pos() - original.pos()).norm();
             let timing = if f.timing == original.timing {
@@ -755,8 +771,9 @@ pub fn plan_adjusted(
             recovery.adjustments.push(record(Some(f), tried, reason));
             Ok(plan)
         }
-        Some((score, _, _, plan)) if nominal.is_none() && nominal_score.is_some() => {
-            // A replan inside the step whose nominal foothold planned best: kept.
+        (None, Some((score, plan))) => {
+            // A replan inside the step whose nominal foothold planned best (or within
+            // MIN_GAIN_M of the best): kept, with its own plan.
             let reason = if cands.len() == 1 {
                 format!(
                     "{why}; no other candidate foothold within reach{where_}: the nominal one is kept ({})",
@@ -764,14 +781,15 @@ pub fn plan_adjusted(
                 )
             } else {
                 format!(
-                    "{why}; the nominal foothold scores best ({})",
+                    "{why}; no other foothold scores better than the nominal one by {} mm ({})",
+                    MIN_GAIN_M * 1e3,
                     criterion.describe(score)
                 )
             };
             recovery.adjustments.push(record(None, tried, reason));
             Ok(plan)
         }
-        _ => {
+        (None, None) => {
             let reason = format!(
                 "{why}; none of the {} planned of {} candidate footholds within reach{where_}{} does better",
                 tried - with_nominal,
@@ -843,7 +861,10 @@ pub fn detect_push(
     // The fall check's own test with the scheduled touchdown and one step (no height
     // check here): other step times are worth their plans only when the scheduled step
     // alone cannot capture the state. With the fall check's N steps the recovery failed
-    // more often (coman-push, random backward pushes: 16 of 20 survived against 17).
+    // more often (coman-push, random backward pushes: 16 of 20 survived against 17). It
+    // asks with the omega measured now, not over the robot's bounds of eq. (10) as the fall
+    // check does: the lowest omega grows the region, and a coman-push state inside it
+    // only that way kept the 0.8 s step and fell (tests/step_adjust.rs).
     let scheduled = StanceInfo {
         support: cons.support_polygon(tau),
         contacts: Vec::new(),
@@ -852,14 +873,13 @@ pub fn detect_push(
         tau: (cons.phases.touchdown() - tau).max(0.0),
         step_time: active.step_time_s,
     };
-    prediction.scheduled_captures = check_fall(
+    prediction.scheduled_captures = captures(
         &scenario.robot,
         &scheduled,
         1,
-        measured[2],
-        Some(prediction.xi),
-    )
-    .is_none();
+        prediction.xi,
+        Interval::new(prediction.omega, prediction.omega),
+    );
     // The DCM error at the window's start that grows into `err` at tau (d/dt e = omega e).
     let omega = cons.true_omega(tau, &planned);
     let mut start = active.eval(0.0);
