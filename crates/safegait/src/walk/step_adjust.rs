@@ -667,6 +667,7 @@ pub fn plan_adjusted(
     // kept apart from `best` so that a foothold that does not move is never handed the
     // plan of one that does.
     let mut kept: Option<(f64, CyclePlan)> = None;
+    let mut kept_accepted = false;
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
     'timings: for timing in &options {
@@ -705,6 +706,7 @@ pub fn plan_adjusted(
                 nominal_score = Some(score);
                 kept = Some((score, planned));
                 if ok {
+                    kept_accepted = true;
                     break 'timings;
                 }
                 continue;
@@ -746,8 +748,10 @@ pub fn plan_adjusted(
         search_ms: t0.elapsed().as_secs_f64() * 1e3,
         reason,
     };
-    // `best` never holds the nominal foothold (that is `kept`).
-    match (best.filter(|b| b.1 || gain(b.0)), kept) {
+    // `best` never holds the nominal foothold (that is `kept`); an accepted nominal plan
+    // wins over any candidate that was not accepted.
+    let moved = best.filter(|b| b.1 || (gain(b.0) && !kept_accepted));
+    match (moved, kept) {
         (Some((score, ok, f, plan)), _) => {
             footholds[k + 2] = f;
             let moved = (f.pos() - original.pos()).norm();
