@@ -194,8 +194,8 @@ pub struct Prediction {
     pub vertical: [f64; 2],
     /// The scheduled step can still capture the measured state: its DCM is inside the
     /// support or the 1-step viable capture region of the fall check with the scheduled
-    /// touchdown and the measured omega ([`detect_push`]). When it is, a decision keeps the scheduled step time;
-    /// other step times ([`StepAdjustSettings::step_times_s`]) are tried only when not.
+    /// touchdown and the measured omega ([`detect_push`]). When it is, a decision keeps the
+    /// scheduled step time; other step times ([`StepAdjustSettings::step_times_s`]) are tried only when not.
     pub scheduled_captures: bool,
 }
 
