@@ -195,7 +195,8 @@ pub struct Prediction {
     /// The scheduled step can still capture the measured state: its DCM is inside the
     /// support or the 1-step viable capture region of the fall check with the scheduled
     /// touchdown and the measured omega ([`detect_push`]). When it is, a decision keeps the
-    /// scheduled step time; other step times ([`StepAdjustSettings::step_times_s`]) are tried only when not.
+    /// scheduled step time; other step times ([`StepAdjustSettings::step_times_s`]) are
+    /// tried only when not.
     pub scheduled_captures: bool,
 }
 
