@@ -1059,6 +1059,7 @@ pub unsafe extern "C" fn sg_plan(
             initial_state,
             com_heights_m: None,
             next_step: None,
+            state_at: None,
         };
         let result = match slot {
             Some(p) => planner.plan_into(&request, p),

@@ -123,6 +123,93 @@ fn a_given_current_state_is_the_start_of_the_plan() {
     assert!(worst_between_grid(&plan, r).0 <= 1e-4);
 }
 
+/// A plan through a state inside the window (`PlanRequest::state_at`, a replan after a
+/// touchdown): it meets that state's position and velocity exactly, and every row of the
+/// window holds at every 1 ms time from its time on (the rows evaluated here from their
+/// definitions on the plan's samples), whatever the part before it does.
+#[test]
+fn a_plan_through_a_state_inside_the_window_meets_it_and_every_row_after_it() {
+    let r = &*ROBOT;
+    let f = Task::Task2.footholds(r);
+    let base = SKILL.plan(&PlanRequest::new(f)).expect("base");
+    // Early in the second double support, just after the touchdown.
+    let t_s = r.step_time_s * (1.0 - r.double_support_ratio / 2.0) + 0.005;
+    for (dvx, dvy) in [(0.0, 0.0), (0.04, 0.0), (0.0, -0.05), (-0.03, 0.03)] {
+        let mut s = base.eval(t_s);
+        s[3] += dvx;
+        s[4] += dvy;
+        let req = PlanRequest::new(f)
+            .with_state(base.eval(0.0))
+            .with_state_at(t_s, s);
+        let plan = SKILL.plan(&req).expect("a plan through a nearby state");
+        let e = plan.eval(t_s);
+        for k in 0..6 {
+            assert!(
+                (e[k] - s[k]).abs() < 1e-6,
+                "dv ({dvx}, {dvy}) k={k}: {} vs {}",
+                e[k],
+                s[k]
+            );
+        }
+        let mut checked = 0;
+        for (t, e) in plan.times().iter().zip(&plan.samples) {
+            if *t < t_s {
+                continue;
+            }
+            for row in plan.constraints().rows(*t) {
+                assert!(
+                    row.violation(e) <= 1e-9,
+                    "dv ({dvx}, {dvy}): {} violated by {}",
+                    row.label,
+                    row.violation(e)
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{checked} rows checked");
+        assert!(plan.report.verified);
+    }
+}
+
+/// A state inside the window is refused at its field when it is not finite or not inside
+/// the window's first step; a state no plan can pass through is refused, never planned.
+#[test]
+fn a_state_inside_the_window_is_checked_and_an_impossible_one_refused() {
+    let r = &*ROBOT;
+    let f = Task::Task2.footholds(r);
+    let base = SKILL.plan(&PlanRequest::new(f)).expect("base");
+    for t_s in [0.0, -0.1, r.step_time_s, 1.5 * r.step_time_s, f64::NAN] {
+        let req = PlanRequest::new(f).with_state_at(t_s, base.eval(0.3));
+        match SKILL.plan(&req) {
+            Err(PlanError::Input(e)) => assert!(e.to_string().contains("state_at"), "{e}"),
+            other => panic!(
+                "t = {t_s}: expected an input error, got {:?}",
+                other.map(|p| p.report)
+            ),
+        }
+    }
+    let mut nan = base.eval(0.3);
+    nan[4] = f64::NAN;
+    assert!(matches!(
+        SKILL.plan(&PlanRequest::new(f).with_state_at(0.3, nan)),
+        Err(PlanError::Input(_))
+    ));
+    // 2.5 m/s sideways after the touchdown: no plan keeps the rows from there.
+    let t_s = r.step_time_s * (1.0 - r.double_support_ratio / 2.0) + 0.005;
+    let mut s = base.eval(t_s);
+    s[4] -= 2.5;
+    let req = PlanRequest::new(f)
+        .with_state(base.eval(0.0))
+        .with_state_at(t_s, s);
+    assert!(
+        matches!(
+            SKILL.plan(&req),
+            Err(PlanError::Infeasible(_) | PlanError::Unsafe { .. })
+        ),
+        "a state no plan can pass through must be refused"
+    );
+}
+
 #[test]
 fn a_state_that_cannot_be_captured_is_refused() {
     let r = &*ROBOT;

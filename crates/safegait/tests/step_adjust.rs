@@ -385,12 +385,13 @@ mod step_adjust {
 
     #[test]
     fn a_shorter_step_time_is_used_verified_and_recorded_when_it_helps() {
-        // coman-push pushed forward with 19 N s at 4.4 s: the cycle replan at 4.8 s finds
-        // no capturable foothold at the scheduled 0.8 s and takes a 0.5 s step.
+        // coman-push pushed forward with 19.5 N s at 4.4 s: the cycle replan at 4.8 s finds
+        // no capturable foothold at the scheduled 0.8 s and takes a 0.5 s step. (At 19 N s
+        // the replan after the touchdown already leaves a state the 0.8 s step captures.)
         let sc = coman_push_with(
             "[step_adjustment]\nstep_times_s = [0.5]\n",
             4.4,
-            19.0,
+            19.5,
             "forward",
         );
         assert_eq!(sc.step_adjustment.step_times_s, vec![0.5]);
@@ -419,6 +420,53 @@ mod step_adjust {
             assert_eq!(p.step_time_s, 0.5);
             assert_eq!(p.violation_max_dense, 0.0);
         }
+    }
+
+    #[test]
+    fn a_replan_after_the_touchdown_tracks_the_measured_state_and_saves_the_walk() {
+        // coman-push pushed right with 11.5 N s at 4.4 s (toward the swing foot): the
+        // replan inside the step moves the right foot to the widest step, but its closest
+        // safe plan starts 7.5 cm from the measured DCM. After the touchdown the DCM lies
+        // on the new sole; tracking that stale plan moves the CoP back left and the DCM runs
+        // past the sole's edge before the cycle replan at 4.8 s. Replanned through the
+        // measured state at the touchdown, the walk stops.
+        let with = coman_push_with("", 4.4, 11.5, "right");
+        assert!(with.step_adjustment.replan_after_touchdown, "on by default");
+        let bank = GeneratorSet::lc_kmp(&with).expect("skills");
+        let res = walk_with(&with, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        let ev: Vec<_> = s
+            .replan_events
+            .iter()
+            .filter(|e| e.kind == "after_touchdown")
+            .collect();
+        assert_eq!(ev.len(), 1, "{:?}", s.replan_events);
+        // After the touchdown of cycle 5 (4.72 s) and before its end (4.8 s).
+        assert!(
+            ev[0].time_s >= 4.72 - 1e-9 && ev[0].time_s < 4.8,
+            "{:?}",
+            ev[0]
+        );
+        assert!(s.violation_max_dense <= 1e-9, "{}", s.violation_max_dense);
+        // The same walk without it falls.
+        let without = coman_push_with(
+            "[step_adjustment]\nreplan_after_touchdown = false\n",
+            4.4,
+            11.5,
+            "right",
+        );
+        let res = walk_with(&without, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(
+            res.summary.fell,
+            "without the replan after the touchdown it falls"
+        );
+        assert!(
+            res.summary
+                .replan_events
+                .iter()
+                .all(|e| !e.kind.starts_with("after_touchdown"))
+        );
     }
 
     #[test]

@@ -168,6 +168,7 @@ pub fn turning_requests(robot: &Robot, skill: &Skill, count: usize, seed: u64) -
             }),
             com_heights_m: r.com_heights_m,
             next_step: r.next_step,
+            state_at: None,
         })
         .collect()
 }
@@ -203,6 +204,7 @@ fn requests_around(
                 initial_state,
                 com_heights_m: None,
                 next_step: None,
+                state_at: None,
             }
         })
         .collect()

@@ -28,6 +28,6 @@ pub mod vhip;
 pub use error::{InputError, num};
 pub use footholds::{Footholds, Task, yaw_difference};
 pub use reach::{ReachError, ReachLimit, StepOnto, check_reach};
-pub use request::{PlanRequest, RequestError, ValidRequest};
+pub use request::{PlanRequest, RequestError, TimedState, ValidRequest};
 pub use robot::{Interval, Robot, Side, StepTiming, TurnLimits};
 pub use state::Eta;

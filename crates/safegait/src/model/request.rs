@@ -27,6 +27,21 @@ pub struct PlanRequest {
     /// `current` and `next` with that timing): the state it reaches at `T` is a start the
     /// next plan accepts. `None` (a plan executed to `2T`, or a single plan): no such rows.
     pub next_step: Option<StepTiming>,
+    /// A state measured inside the window's first step, after its start (a replan inside
+    /// the step, docs/method.md section 15). The plan passes through it exactly, and its
+    /// rows are kept and verified from its time on only: the part of the window before it
+    /// is past and never executed. `initial_state` is then the first desired point only
+    /// (it is not checked for capturability). `None`: the plan starts at `t = 0`.
+    pub state_at: Option<TimedState>,
+}
+
+/// A state at a local time of the window (world frame), see [`PlanRequest::state_at`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedState {
+    /// Local time of the window, `0 < t_s < T` (s).
+    pub t_s: f64,
+    /// The state at that time (world frame).
+    pub state: Eta,
 }
 
 impl PlanRequest {
@@ -37,6 +52,7 @@ impl PlanRequest {
             initial_state: None,
             com_heights_m: None,
             next_step: None,
+            state_at: None,
         }
     }
 
@@ -53,6 +69,13 @@ impl PlanRequest {
         self
     }
 
+    /// The same request passing through `state` (world frame) at local time `t_s` of the
+    /// window's first step ([`PlanRequest::state_at`]).
+    pub fn with_state_at(mut self, t_s: f64, state: Eta) -> Self {
+        self.state_at = Some(TimedState { t_s, state });
+        self
+    }
+
     /// The same request with a nominal CoM height over each foothold (previous, current,
     /// next), metres above the foothold.
     pub fn with_com_heights(mut self, heights_m: [f64; 3]) -> Self {
@@ -61,7 +84,8 @@ impl PlanRequest {
     }
 
     /// Check the request for `robot`, once: both steps within reach ([`check_reach`]), a
-    /// finite current state, nominal CoM heights within the robot's height limits and the
+    /// finite current state, a state inside the window at a time within its first step,
+    /// nominal CoM heights within the robot's height limits and the
     /// next step's timing within [`StepTiming::check`]'s bounds.
     pub fn validate(&self, robot: &Robot) -> Result<ValidRequest, RequestError> {
         check_reach(robot, &self.footholds).map_err(RequestError::Reach)?;
@@ -74,6 +98,24 @@ impl PlanRequest {
                 "initial_state",
                 "the current state must be finite",
             )));
+        }
+        if let Some(at) = &self.state_at {
+            if !all_finite(&at.state) {
+                return Err(RequestError::Input(InputError::field(
+                    "state_at",
+                    "the state inside the window must be finite",
+                )));
+            }
+            let t = robot.step_time_s;
+            if !(at.t_s > 0.0 && at.t_s < t) {
+                return Err(RequestError::Input(InputError::field(
+                    "state_at",
+                    format!(
+                        "the time of the state inside the window is {} s; it must lie inside the first step, 0 < t < T = {t} s",
+                        at.t_s
+                    ),
+                )));
+            }
         }
         let heights = self
             .com_heights_m
@@ -112,6 +154,11 @@ impl ValidRequest {
     /// The current state, finite, if one was given.
     pub fn initial_state(&self) -> Option<&Eta> {
         self.request.initial_state.as_ref()
+    }
+
+    /// The state inside the window, finite and within the first step, if one was given.
+    pub fn state_at(&self) -> Option<&TimedState> {
+        self.request.state_at.as_ref()
     }
 
     /// The nominal CoM heights over previous, current and next (the robot's `z_c` where

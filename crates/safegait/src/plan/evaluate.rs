@@ -41,6 +41,9 @@ pub(super) struct Evaluate<'a> {
     pub(super) frame: &'a Frame,
     /// The canonical rows (support polygons, heights, the next foothold).
     pub(super) cons: &'a Constraints,
+    /// Samples before this time (s) are converted but not measured: the past of a plan
+    /// through a state inside the window ([`PlanRequest::state_at`](crate::model::PlanRequest)).
+    pub(super) from_s: f64,
     pub(super) out: &'a mut WorldSamples,
 }
 
@@ -71,6 +74,7 @@ fn evaluate_inline(args: Evaluate) -> Measured {
         phases,
         frame,
         cons,
+        from_s,
         out,
     } = args;
     let n = count
@@ -108,8 +112,12 @@ fn evaluate_inline(args: Evaluate) -> Measured {
             xi[0][l] = e[0][l] + e[3][l] * inv_w[l];
             xi[1][l] = e[1][l] + e[4][l] * inv_w[l];
         }
-        measure_cop(cons, phases, k0, mlanes, &cop, &mut m, nan_inf);
-        for l in 0..mlanes {
+        // The first lane measured (all of them but for a plan's past).
+        let first = (0..mlanes)
+            .find(|&l| times[k0 + l] >= from_s)
+            .unwrap_or(mlanes);
+        measure_cop(cons, phases, k0, first..mlanes, &cop, &mut m, nan_inf);
+        for l in first..mlanes {
             if times[k0 + l] >= step_time - 1e-9 {
                 for a in 0..2 {
                     let err = nan_inf((xi[a][l] - next[a]).abs());
@@ -138,12 +146,12 @@ fn measure_cop(
     cons: &Constraints,
     phases: &TimeTable,
     k0: usize,
-    m: usize,
+    lanes: std::ops::Range<usize>,
     cop: &[[f64; LANES]; 2],
     out: &mut Measured,
     nan_inf: impl Fn(f64) -> f64,
 ) {
-    let mut l0 = 0;
+    let (mut l0, m) = (lanes.start, lanes.end);
     while l0 < m {
         let phase = phases.phase(k0 + l0);
         let mut l1 = l0 + 1;

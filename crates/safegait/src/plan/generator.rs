@@ -202,6 +202,13 @@ pub trait Generator: Send + Sync {
     /// VI (eqs. 35-43).
     fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError>;
 
+    /// Whether [`PlanRequest::state_at`] is honoured (the plan passes through a state inside
+    /// the window, with rows from its time on). A generator that cannot is never asked
+    /// with one (the walk's replan after a touchdown is then not made).
+    fn plans_through_state_at(&self) -> bool {
+        false
+    }
+
     /// Time spent learning or precomputing before the first plan (ms).
     fn learn_ms(&self) -> f64 {
         0.0

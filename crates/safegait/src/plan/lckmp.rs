@@ -73,6 +73,10 @@ impl Generator for LcKmp {
         "lc-kmp"
     }
 
+    fn plans_through_state_at(&self) -> bool {
+        true
+    }
+
     fn plan(&self, request: &PlanRequest) -> Result<Generated, GeneratorError> {
         match self.skill.plan_with(request, &self.settings) {
             Ok(plan) => Ok(generated(plan, Outcome::Planned)),

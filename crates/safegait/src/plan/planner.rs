@@ -146,6 +146,8 @@ struct Core {
     /// Active rows of the previous plan: (row key, time index in the constraint table).
     warm: Vec<(u16, usize)>,
     warm_start: bool,
+    /// Basis values at the time of a state inside the window (kept between plans).
+    at_state: Vec<f64>,
 }
 
 /// The rows of one plan as the QP sees them: templates, the table and times they are
@@ -157,9 +159,17 @@ struct RowSource<'a> {
     times: &'a TimeTable,
     margin: Margins,
     points: PointRows<'a>,
+    /// Rows before this time (s) are not part of the plan: the time of the state inside
+    /// the window ([`PlanRequest::state_at`]), else 0.
+    from_s: f64,
 }
 
 impl RowSource<'_> {
+    /// Whether time index `k` lies before the rows of the plan begin.
+    fn is_past(&self, k: usize) -> bool {
+        self.times.times().get(k).is_some_and(|&t| t < self.from_s)
+    }
+
     /// Add row `i` of `phase` at time index `k` to the QP (tightened by its family's
     /// margin); returns its index. A row added already (a warm row next to another, or
     /// neighbours that overlap) is not added again: it would only be a redundant copy for
@@ -210,7 +220,9 @@ impl RowSource<'_> {
     ) -> usize {
         let idx = self.add(solver, s, phase, i, k);
         for kk in neighbours(self.times, k, spread, step) {
-            self.add(solver, s, phase, i, kk);
+            if !self.is_past(kk) {
+                self.add(solver, s, phase, i, kk);
+            }
         }
         idx
     }
@@ -266,6 +278,7 @@ impl Core {
             spare: None,
             warm: Vec::with_capacity(n),
             warm_start: true,
+            at_state: Vec::new(),
         }
     }
 
@@ -307,13 +320,30 @@ impl Core {
                 rank: skill.basis.rank(),
                 margin: margin[Family::Dcm.index()],
             },
+            from_s: problem.state_at.map_or(0.0, |(t, _)| t),
         };
         self.assemble(skill, &problem, &rows);
+        // A state inside the window is met exactly from the first solve on: there is no
+        // closest safe plan to fall back to (the part before it is past), so a state no
+        // plan can pass through is an infeasible QP, reported as such.
+        if let Some((t, state)) = &problem.state_at {
+            self.at_state.resize(3 * skill.basis.rank(), 0.0);
+            skill.basis.eval_into(*t, &mut self.at_state);
+            let k = nearest_index(times.times(), *t);
+            rows.points.add_state_at(
+                &mut self.solver,
+                &mut self.scratch,
+                (*t, state),
+                &self.at_state,
+                k,
+            );
+        }
         stages.assembly = ms_since(start);
         let mut generation = self.generate(skill, &rows, dense_mode, &mut stages);
-        // A plan that misses the requested state is made again from the state exactly.
+        // A plan that misses the requested state is made again from the state exactly
+        // (not with a state inside the window: the start is then a desired point only).
         let missed = match (&generation, problem.start.as_ref()) {
-            (Ok(g), Some(state)) if g.converged => {
+            (Ok(g), Some(state)) if g.converged && problem.state_at.is_none() => {
                 let (dp, dv) = rows.points.start_miss(self.solver.x(), state);
                 (dp > self.settings.exact_start_m || dv > self.settings.exact_start_mps)
                     .then_some(*state)
@@ -417,7 +447,7 @@ impl Core {
                 }
                 continue;
             }
-            if k >= rows.times.len() {
+            if k >= rows.times.len() || rows.is_past(k) {
                 continue;
             }
             let phase = rows.times.phase(k);
@@ -537,6 +567,7 @@ impl Core {
             screen: search.screen,
             blocks: local.then_some(&local_blocks[..]),
             coarse: (dense_mode && stride == COARSE_STRIDE).then_some(&skill.coarse),
+            from_s: rows.from_s,
         };
         if stride > 1 {
             g.coarse_scans += 1;
@@ -624,7 +655,9 @@ impl Core {
                 .filter_map(|&i| keys.get(i).copied()),
         );
         let t_ver = Instant::now();
-        let (mut dense, mut grid) = self.verify(skill, compiled, z, &generation);
+        // A plan through a state inside the window is verified from that state's time on.
+        let from_s = problem.state_at.map_or(0.0, |(t, _)| t);
+        let (mut dense, mut grid) = self.verify(skill, compiled, z, &generation, from_s);
         let label_of = |w: Option<(Phase, usize, usize)>, times: &TimeTable| {
             w.map(|(p, i, k)| compiled.row_at(&compiled.templates(p)[i], times, k).label)
         };
@@ -657,6 +690,7 @@ impl Core {
             phases: &skill.dense_times,
             frame: &problem.frame,
             cons: &problem.cons,
+            from_s,
             out: &mut world,
         });
         plan.samples = world.eta;
@@ -669,6 +703,10 @@ impl Core {
         let r = skill.basis.rank();
         let mut errors = [[0.0; 3]; 4];
         for (k, bv) in skill.desired_basis.iter().enumerate() {
+            // A desired point before a state inside the window is in the past: not measured.
+            if desired_w[k].t < from_s {
+                continue;
+            }
             let ew = problem.frame.to_world(&eta_from_basis(bv, z, r));
             for a in 0..3 {
                 errors[k][a] = ew[a] - desired_w[k].eta[a];
@@ -755,6 +793,7 @@ impl Core {
         compiled: &CompiledRows,
         z: &[f64],
         generation: &Generation,
+        from_s: f64,
     ) -> (Stats, Stats) {
         let s = &mut self.scratch;
         let screen = self.settings.search.screen;
@@ -766,6 +805,7 @@ impl Core {
             screen,
             blocks: None,
             coarse: None,
+            from_s,
         };
         let dense_mode = skill.formulation.constraint_times == ConstraintTimes::Dense;
         let dense = if dense_mode && generation.converged && s.sample_count == skill.dense.len() {
@@ -927,7 +967,9 @@ fn verdict(
     settings: &PlannerSettings,
     binding_at_start: &[Label],
 ) -> Verdict {
-    if let Some(state) = request.initial_state {
+    // With a state inside the window the start is a desired point only; that state is met
+    // by equalities (or the plan fails), so there is nothing to judge here.
+    if let (Some(state), None) = (request.initial_state, request.state_at) {
         let e0 = plan.samples.first().copied().unwrap_or_else(Eta::zeros);
         let d =
             ((e0[0] - state[0]).powi(2) + (e0[1] - state[1]).powi(2) + (e0[2] - state[2]).powi(2))

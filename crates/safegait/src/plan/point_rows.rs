@@ -6,13 +6,16 @@
 //!   like every other row, tightened by the DCM margin and verified with the others;
 //! - **the exact start** at `t = 0`: equalities `c(0) = c`, `dc(0) = dc` on the requested
 //!   state's position and velocity, added when the plan that treats the state as a desired
-//!   point misses it ([`PlannerSettings::exact_start_m`](super::PlannerSettings)).
+//!   point misses it ([`PlannerSettings::exact_start_m`](super::PlannerSettings));
+//! - **the state inside the window** at its time `t`: the same equalities at `t`
+//!   ([`PlanRequest::state_at`](crate::model::PlanRequest)), evaluated with the basis at
+//!   `t`.
 //!
 //! Both are evaluated with the skill's basis at the desired times (`0` and `T`), so they
 //! need no table of their own.
 
 use crate::constraints::{
-    Axis, Bound, Constraints, Family, Label, NEXT_START_KEY, Phase, Row, START_KEY, Variant,
+    Axis, Bound, Constraints, Family, Label, NEXT_START_KEY, Row, START_KEY, Variant,
 };
 use crate::learn::kmp::{eta_from_basis, row_from_basis};
 use crate::model::Eta;
@@ -135,13 +138,42 @@ impl PointRows<'_> {
         s: &mut Scratch,
         state: &Eta,
     ) {
+        self.add_state(solver, s, state, self.at_0, 0.0, 0);
+    }
+
+    /// Add the state inside the window ([`PlanRequest::state_at`](crate::model::PlanRequest)):
+    /// the equalities `c(t) = c` and `dc(t) = dc` of `state` at local time `t`, with the
+    /// basis values `bv` there (layout of `KernelBasis::eval_into`) and `k` the time index
+    /// nearest `t` in the plan's table.
+    pub(super) fn add_state_at(
+        &self,
+        solver: &mut ActiveSetSolver<std::sync::Arc<DenseQp>>,
+        s: &mut Scratch,
+        (t, state): (f64, &Eta),
+        bv: &[f64],
+        k: usize,
+    ) {
+        self.add_state(solver, s, state, bv, t, k);
+    }
+
+    /// The six equalities on position and velocity of `state` at `t` (basis values `bv`).
+    fn add_state(
+        &self,
+        solver: &mut ActiveSetSolver<std::sync::Arc<DenseQp>>,
+        s: &mut Scratch,
+        state: &Eta,
+        bv: &[f64],
+        t: f64,
+        k: usize,
+    ) {
+        let phase = self.cons.phases.phase_at(t);
         for i in 0..6 {
             let mut g = [0.0; 9];
             g[i] = 1.0;
             let row = Row {
                 label: Label {
                     family: Family::Start,
-                    phase: Phase::Ds1,
+                    phase,
                     axis: [Axis::X, Axis::Y, Axis::Z][i % 3],
                     bound: Bound::Lower,
                     variant: if i < 3 {
@@ -149,13 +181,13 @@ impl PointRows<'_> {
                     } else {
                         Variant::Velocity
                     },
-                    t: 0.0,
+                    t,
                 },
                 key: START_KEY + i as u16,
                 g,
                 c: state[i],
             };
-            self.add(solver, s, &row, self.at_0, 0, true);
+            self.add(solver, s, &row, bv, k, true);
         }
     }
 }

@@ -28,6 +28,9 @@ pub(crate) struct Problem {
     /// The state the plan starts from (canonical frame; projected if it was), if one was
     /// given.
     pub(crate) start: Option<Eta>,
+    /// The state inside the window the plan passes through, `(t, eta)` (canonical frame),
+    /// if one was given ([`PlanRequest::state_at`]).
+    pub(crate) state_at: Option<(f64, Eta)>,
 }
 
 impl Problem {
@@ -71,7 +74,12 @@ impl Problem {
         // A plan that another continues keeps that plan's start rows at T.
         cons.set_next_step(valid.request().next_step.as_ref());
         let mut projected = None;
-        if let Some(state) = &mut canon_state {
+        let state_at = valid
+            .state_at()
+            .map(|at| (at.t_s, frame.to_canonical(&at.state)));
+        // With a state inside the window, the start is the first desired point only: the
+        // part before that state is past, so the start need not be capturable.
+        if let Some(state) = canon_state.as_mut().filter(|_| state_at.is_none()) {
             // Phase one: a state outside the rows at t = 0 cannot start any safe plan.
             if let Err(e) = diagnose::check_state(&cons, state) {
                 match diagnose::nearest_capturable_state(&cons, state) {
@@ -94,6 +102,7 @@ impl Problem {
             cons,
             projected,
             start: canon_state,
+            state_at,
         })
     }
 }

@@ -102,6 +102,10 @@ pub(super) struct ScanMode<'m> {
     /// Only these blocks of [`LANES`] times (ascending; stride 1 only): the local refinement
     /// around the active rows (see [`PlannerSettings::local_refinement`]).
     pub(super) blocks: Option<&'m [usize]>,
+    /// Rows at times before this one (s) are not looked at: a plan through a state inside
+    /// the window keeps its rows from that state's time on ([`PlanRequest::state_at`]
+    /// (crate::model::PlanRequest)). 0 for every other plan.
+    pub(super) from_s: f64,
 }
 
 /// The scanned time after `k`: every `stride`-th, and always the last.
@@ -385,8 +389,11 @@ pub(super) fn scan_inline(args: Scan) -> Stats {
             s.sample_count += m;
         }
         // Lanes of one phase at a time (a block holds at most one phase change per
-        // boundary it straddles).
+        // boundary it straddles), from the first time at or after `from_s`.
         let mut l0 = 0;
+        while l0 < m && times.times()[ks[l0]] < mode.from_s {
+            l0 += 1;
+        }
         while l0 < m {
             let phase = times.phase(ks[l0]);
             let mut l1 = l0 + 1;
@@ -560,6 +567,7 @@ mod tests {
             screen: true,
             blocks: None,
             coarse: None,
+            from_s: 0.0,
         }
     }
 

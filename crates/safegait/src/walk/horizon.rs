@@ -14,7 +14,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use crate::constraints::{ConstraintSpec, Constraints, Phase};
-use crate::model::{Eta, Footholds, InputError, Interval, PlanRequest, Robot, vhip};
+use crate::model::{Eta, Footholds, InputError, Interval, PlanRequest, Robot, TimedState, vhip};
 use crate::plan::{
     GeneratorError, Outcome, PlanError, Trajectory, Verification, verify_trajectory,
 };
@@ -52,6 +52,10 @@ pub struct CyclePlan {
     pub outcome: Outcome,
     /// The state the plan was asked to start from.
     pub requested_state: Option<Eta>,
+    /// The state inside the window the plan was asked to pass through (a replan after a
+    /// touchdown, docs/method.md section 15); `requested_state` is then its first desired
+    /// point only.
+    pub requested_at: Option<TimedState>,
 }
 
 impl CyclePlan {
@@ -130,6 +134,27 @@ pub fn plan_cycle(
     start_tick: u64,
     final_plan: bool,
 ) -> Result<CyclePlan, CycleFailure> {
+    plan_cycle_through(
+        generators, robot, spec, footholds, k, state, None, start_s, start_tick, final_plan,
+    )
+}
+
+/// [`plan_cycle`] through the state `state_at` measured inside the window's first step
+/// ([`PlanRequest::state_at`]; `state` is then the first desired point only). A generator
+/// that cannot plan through it ([`Generator::plans_through_state_at`]) is an input error.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_cycle_through(
+    generators: &GeneratorSet,
+    robot: &Robot,
+    spec: &ConstraintSpec,
+    footholds: &[Foothold],
+    k: usize,
+    state: Option<Eta>,
+    state_at: Option<TimedState>,
+    start_s: f64,
+    start_tick: u64,
+    final_plan: bool,
+) -> Result<CyclePlan, CycleFailure> {
     let fail = |error: GeneratorError| CycleFailure { cycle: k, error };
     let input = |m: String| fail(PlanError::Input(InputError::new(m)).into());
     let (a, b, c) = match (footholds.get(k), footholds.get(k + 1), footholds.get(k + 2)) {
@@ -160,6 +185,7 @@ pub fn plan_cycle(
             (false, Some(d)) => Some(d.timing),
             _ => None,
         },
+        state_at,
     };
     let Some(generator) = generators.get(&timing) else {
         return Err(input(format!(
@@ -167,6 +193,12 @@ pub fn plan_cycle(
             timing.step_time_s, timing.double_support_ratio
         )));
     };
+    if state_at.is_some() && !generator.plans_through_state_at() {
+        return Err(input(format!(
+            "the {} generator cannot plan through a state inside the window",
+            generator.name()
+        )));
+    }
     let t0 = std::time::Instant::now();
     let g = generator.plan(&request).map_err(fail)?;
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -188,5 +220,6 @@ pub fn plan_cycle(
         final_plan,
         outcome: g.outcome,
         requested_state: state,
+        requested_at: state_at,
     })
 }

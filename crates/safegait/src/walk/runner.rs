@@ -23,8 +23,8 @@ use super::generators::GeneratorSet;
 use super::horizon::{CyclePlan, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
 use super::step_adjust::{
-    Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_in_step,
-    soonest_touchdowns,
+    Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_after_touchdown,
+    replan_in_step, soonest_touchdowns,
 };
 use crate::plan::{GeneratorError, Outcome};
 
@@ -97,8 +97,10 @@ pub struct ReplanEvent {
     /// Walk time (s).
     pub time_s: f64,
     /// `not_capturable` (closest safe plan executed), `kept_plan` (the current plan continued
-    /// instead, because the robot falls with the closest safe plan) or `failed` (previous
-    /// plan continued).
+    /// instead, because the robot falls with the closest safe plan or the replan), `failed`
+    /// (previous plan continued), `after_touchdown` (the window replanned through the
+    /// measured state after its touchdown) or `after_touchdown_refused` (no such plan; the
+    /// active plan goes on).
     pub kind: String,
     /// The planner's message.
     pub message: String,
@@ -442,6 +444,81 @@ impl<'a> Walker<'a> {
         self.mode == Mode::ClosedLoop && self.scenario.step_adjustment.enabled
     }
 
+    /// What a decision plans with: the walk's generators and scenario.
+    fn plan_context(&self) -> PlanContext<'a> {
+        PlanContext {
+            generators: self.generators,
+            scenario: self.scenario,
+        }
+    }
+
+    /// Replan the window through the measured state after its touchdown when the DCM has
+    /// left the band ([`replan_after_touchdown`]); kept only if the robot does not fall
+    /// with it where it would not with the active plan.
+    fn maybe_replan_after_touchdown(&mut self) {
+        if !self.adjusting() {
+            return;
+        }
+        let Some(active) = self.plans.last() else {
+            return;
+        };
+        let ctx = self.plan_context();
+        let measured = self.measured_state();
+        let Some(r) = replan_after_touchdown(
+            &ctx,
+            &self.footholds,
+            active,
+            self.tick,
+            &measured,
+            &mut self.recovery,
+        ) else {
+            return;
+        };
+        let cycle = active.cycle;
+        let what = format!(
+            "after the touchdown (t = {:.3} s in the window) the measured DCM is {:.4} m from the plan's",
+            r.tau, r.dcm_error_m
+        );
+        let (kind, message) = match r.plan {
+            Ok(p) if p.report.verified => {
+                if !self.falls_with(&p, &self.footholds) || self.falls_with(active, &self.footholds)
+                {
+                    self.accept(p);
+                    (
+                        "after_touchdown",
+                        format!("{what}: the window is replanned through the measured state"),
+                    )
+                } else {
+                    (
+                        "kept_plan",
+                        format!(
+                            "{what}; with the replan through the measured state the robot falls within the walk and not with the active plan: the active plan goes on"
+                        ),
+                    )
+                }
+            }
+            Ok(_) => (
+                "after_touchdown_refused",
+                format!(
+                    "{what}; the replan through the measured state did not verify: the active plan goes on"
+                ),
+            ),
+            Err(f) => (
+                "after_touchdown_refused",
+                format!(
+                    "{what}; no plan passes through the measured state ({}): the active plan goes on",
+                    f.error
+                ),
+            ),
+        };
+        self.events.push(ReplanEvent {
+            cycle,
+            time_s: self.time_s(),
+            kind: kind.into(),
+            message,
+        });
+    }
+
     /// Replan inside the step when a push is detected ([`replan_in_step`]).
     fn maybe_replan_in_step(&mut self) {
         if !self.adjusting() {
@@ -450,10 +527,7 @@ impl<'a> Walker<'a> {
         let Some(active) = self.plans.last() else {
             return;
         };
-        let ctx = PlanContext {
-            generators: self.generators,
-            scenario: self.scenario,
-        };
+        let ctx = self.plan_context();
         let measured = self.measured_state();
         let decided = self.recovery.adjustments.len();
         let Some((p, before)) = replan_in_step(
@@ -517,8 +591,14 @@ impl<'a> Walker<'a> {
                 ),
             });
         }
-        if let Some(s) = plan.requested_state {
-            let e0 = plan.eval(0.0);
+        // The join with the state asked for: at the state inside the window when there is
+        // one, else at the start.
+        let asked = match (plan.requested_at, plan.requested_state) {
+            (Some(at), _) => Some((at.t_s, at.state)),
+            (None, s) => s.map(|s| (0.0, s)),
+        };
+        if let Some((t, s)) = asked {
+            let e0 = plan.eval(t);
             let m = |r: std::ops::Range<usize>| r.map(|i| (e0[i] - s[i]).abs()).fold(0.0, f64::max);
             let j = &mut self.metrics.joins;
             j.position_m = j.position_m.max(m(0..3));
@@ -562,10 +642,7 @@ impl<'a> Walker<'a> {
         let final_plan = k + 1 == self.scenario.cycles()
             || self.scenario.brake_time_s.is_some_and(|b| b <= t + 1e-9);
         let planned = if self.adjusting() {
-            let ctx = PlanContext {
-                generators: self.generators,
-                scenario: self.scenario,
-            };
+            let ctx = self.plan_context();
             plan_adjusted(
                 &ctx,
                 &mut self.footholds,
@@ -715,6 +792,7 @@ impl<'a> Walker<'a> {
         }
         self.maybe_replan();
         self.maybe_replan_in_step();
+        self.maybe_replan_after_touchdown();
         let t = self.time_s();
         while let Some(p) = self.pushes.get(self.next_push) {
             if p.time_s > t + 1e-9 {

@@ -46,13 +46,13 @@ use serde::Serialize;
 use crate::constraints::geometry::{Foot, axis_direction};
 use crate::constraints::{Constraints, PhaseTimes};
 use crate::model::robot::{Interval, Robot};
-use crate::model::{Eta, Footholds, reach::check_reach, vhip};
+use crate::model::{Eta, Footholds, TimedState, reach::check_reach, vhip};
 use crate::plan::Outcome;
 use crate::sim::fall::{StanceInfo, captures};
 
 use super::footsteps::{Foothold, StepTiming};
 use super::generators::GeneratorSet;
-use super::horizon::{CycleFailure, CyclePlan, plan_cycle};
+use super::horizon::{CycleFailure, CyclePlan, plan_cycle, plan_cycle_through};
 use super::scenario::{Scenario, TICK_S};
 
 /// An allowed stepping region: a horizontal rectangle at a height (a stair's tread, a
@@ -98,6 +98,10 @@ pub struct StepAdjustSettings {
     /// scheduled one, tried in this order after it (s; each is one more skill learned at
     /// the walk's start). Empty: the scheduled duration only.
     pub step_times_s: Vec<f64>,
+    /// After the touchdown on a window's `next` foothold and before the window's end, a
+    /// measured DCM outside the band replans the window through the measured state
+    /// ([`replan_after_touchdown`]; its rows from that time on, footholds as they are).
+    pub replan_after_touchdown: bool,
     /// Allowed stepping regions; empty: the whole floor at the nominal foothold's height.
     pub regions: Vec<SteppingRegion>,
 }
@@ -110,6 +114,7 @@ impl Default for StepAdjustSettings {
             grid_m: 0.025,
             max_plans: 1,
             step_times_s: Vec::new(),
+            replan_after_touchdown: true,
             regions: Vec::new(),
         }
     }
@@ -151,6 +156,8 @@ pub struct StepAdjustment {
 pub struct Recovery {
     /// The start tick of the last window replanned inside its step.
     replanned_window: Option<u64>,
+    /// The start tick of the last window replanned after its touchdown.
+    touchdown_window: Option<u64>,
     /// Every decision so far.
     pub adjustments: Vec<StepAdjustment>,
 }
@@ -931,4 +938,92 @@ pub fn replan_in_step(
     )
     .ok()
     .map(|p| (p, before))
+}
+
+/// A replan after the touchdown ([`replan_after_touchdown`]): the DCM error that triggered
+/// it and the plan (or why there is none).
+#[derive(Debug)]
+pub struct TouchdownReplan {
+    /// Local time of the measurement in the window (s).
+    pub tau: f64,
+    /// Largest axis distance between the measured DCM and the plan's (m).
+    pub dcm_error_m: f64,
+    /// The plan through the measured state, or the planner's refusal.
+    pub plan: Result<CyclePlan, CycleFailure>,
+}
+
+/// The replan after the touchdown on the window's `next` foothold: between that touchdown
+/// and the window's end `T` (its double support), when the measured DCM is further than
+/// `dcm_band_m` from the active plan's, the window is planned again *through the measured
+/// state* at `tau` ([`PlanRequest::state_at`](crate::model::PlanRequest); rows and
+/// verification from `tau` on, the footholds as they are: the foot has landed). At most
+/// once per window, with a generator that can ([`Generator::plans_through_state_at`]
+/// (crate::plan::Generator)). `None` when no replan is due.
+///
+/// Why: the plan a push leaves the controller with (the closest safe plan of the replan
+/// inside the step) can start centimetres from the measured state. After the touchdown the
+/// DCM law then tracks that stale reference and moves the CoP back toward the old stance
+/// foot, while the DCM still sits on the new sole; the next cycle replan, at `T`, comes too
+/// late (docs/method.md section 15).
+pub fn replan_after_touchdown(
+    ctx: &PlanContext<'_>,
+    footholds: &[Foothold],
+    active: &CyclePlan,
+    tick: u64,
+    measured: &Eta,
+    recovery: &mut Recovery,
+) -> Option<TouchdownReplan> {
+    let sc = ctx.scenario;
+    let settings = &sc.step_adjustment;
+    if !settings.replan_after_touchdown
+        || tick < active.start_tick
+        || recovery.touchdown_window == Some(active.start_tick)
+    {
+        return None;
+    }
+    let tau = (tick - active.start_tick) as f64 * TICK_S;
+    let cons = &active.constraints;
+    // Strictly inside the window's first step: the cycle replan takes over at T.
+    if tau < cons.phases.touchdown() || tau > active.step_time_s - 1.5 * TICK_S {
+        return None;
+    }
+    let next = footholds.get(active.cycle + 2)?;
+    if !ctx.generators.get(&next.timing)?.plans_through_state_at() {
+        return None;
+    }
+    let planned = active.eval(tau);
+    let error = Prediction::new(
+        cons,
+        tau,
+        measured,
+        active.dcm(tau, &planned),
+        active.cop(tau, &planned),
+    )
+    .error;
+    let dcm_error_m = error.x.abs().max(error.y.abs());
+    // A NaN error (a state that is not viable) is no reason to replan either.
+    if dcm_error_m.is_nan() || dcm_error_m <= settings.dcm_band_m {
+        return None;
+    }
+    recovery.touchdown_window = Some(active.start_tick);
+    let plan = plan_cycle_through(
+        ctx.generators,
+        &sc.robot,
+        &sc.formulation.constraints,
+        footholds,
+        active.cycle,
+        Some(active.eval(0.0)),
+        Some(TimedState {
+            t_s: tau,
+            state: *measured,
+        }),
+        active.start_s,
+        active.start_tick,
+        active.final_plan,
+    );
+    Some(TouchdownReplan {
+        tau,
+        dcm_error_m,
+        plan,
+    })
 }

@@ -142,6 +142,7 @@ pub(super) fn step_adjustment(
                 .collect::<Result<Vec<_>, _>>()?,
             None => d.step_times_s,
         },
+        replan_after_touchdown: t.replan_after_touchdown.unwrap_or(d.replan_after_touchdown),
         regions,
     })
 }
