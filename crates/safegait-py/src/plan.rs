@@ -98,6 +98,39 @@ pub fn plan_args(
     Ok((request, footholds.1))
 }
 
+/// `state_at=(t_s, state)` of `Planner.plan` and `Skill.plan`: a state inside the window's
+/// first step ([`PlanRequest::state_at`]); its shape and finiteness are checked here, its
+/// time by the planner (`0 < t_s < T`). Errors name the field `state_at`.
+pub fn with_state_at(
+    py: Python<'_>,
+    request: PlanRequest,
+    state_at: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PlanRequest> {
+    let Some(obj) = state_at.filter(|o| !o.is_none()) else {
+        return Ok(request);
+    };
+    let bad = |m: &str| input_error(py, &RsInputError::field("state_at", m));
+    let pair = obj.cast::<pyo3::types::PyTuple>().map_err(|_| {
+        bad("expected a tuple (t_s, state): the local time in the window (s) and 9 values [c, dc, ddc]")
+    })?;
+    if pair.len() != 2 {
+        return Err(bad(
+            "expected a tuple (t_s, state): the local time in the window (s) and 9 values [c, dc, ddc]",
+        ));
+    }
+    let t: f64 = pair
+        .get_item(0)?
+        .extract()
+        .map_err(|_| bad("the time t_s must be a number (s)"))?;
+    let eta: [f64; 9] = finite_array(
+        py,
+        &pair.get_item(1)?,
+        "state_at",
+        "9 values [c, dc, ddc] (m, m/s, m/s^2)",
+    )?;
+    Ok(request.with_state_at(t, Eta::from(eta)))
+}
+
 /// A reusable planner for one skill: it keeps its buffers and warm-starts each plan from
 /// the previous plan's active rows (consecutive replans of a walk, or after a push). Calls
 /// from several threads are serialised; for parallel planning give each thread its own
@@ -128,7 +161,7 @@ impl PyPlanner {
         request: PlanRequest,
         task: Option<Task>,
     ) -> PyResult<PyPlan> {
-        let from_state = request.initial_state.is_some();
+        let from_state = request.initial_state.is_some() || request.state_at.is_some();
         let result = py
             .detach(|| {
                 guarded(|| {
@@ -177,6 +210,12 @@ impl PyPlanner {
     ///         skill's robot; the report then names the task).
     ///     com_heights: nominal CoM height over previous, current and next (m above each
     ///         foothold); default the robot's z_c.
+    ///     state_at: `(t_s, state)`, a state measured inside the window's first step
+    ///         (`0 < t_s < T`, 9 values as `state`), e.g. after a touchdown or a push: the
+    ///         plan passes through its position and velocity at `t_s`, and its rows are kept
+    ///         and verified from `t_s` on only (the part before is past). `state` is then
+    ///         only the first desired point. A state no plan can pass through raises
+    ///         `InfeasibleError`.
     ///
     /// Returns:
     ///     A verified `Plan`.
@@ -186,7 +225,7 @@ impl PyPlanner {
     ///     InfeasibleError: a step beyond reach, a state that is not capturable, or rows
     ///         that cannot all hold (`step`, `phase`, `t_s`, `family`, `binding`).
     ///     UnsafePlanError: the plan violates a row on the 1 ms grid (`plan`, `report`).
-    #[pyo3(signature = (previous = None, current = None, next = None, support = "right", state = None, *, task = None, com_heights = None))]
+    #[pyo3(signature = (previous = None, current = None, next = None, support = "right", state = None, *, task = None, com_heights = None, state_at = None))]
     #[allow(clippy::too_many_arguments)]
     fn plan(
         &self,
@@ -198,6 +237,7 @@ impl PyPlanner {
         state: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         com_heights: Option<&Bound<'_, PyAny>>,
+        state_at: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyPlan> {
         let (request, task) = plan_args(
             py,
@@ -210,6 +250,7 @@ impl PyPlanner {
             task,
             com_heights,
         )?;
+        let request = with_state_at(py, request, state_at)?;
         self.run(py, request, task)
     }
 

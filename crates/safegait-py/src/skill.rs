@@ -13,7 +13,7 @@ use safegait::{InputError as RsInputError, Robot};
 
 use crate::convert::{array1, array2};
 use crate::errors::{guarded, input_error, learn_error, panic_error};
-use crate::plan::{PyPlan, PyPlanner, plan_args};
+use crate::plan::{PyPlan, PyPlanner, plan_args, with_state_at};
 use crate::robot::PyRobot;
 
 /// A learned walking skill (GMM/GMR reference + the LC-KMP basis, Section V) for one
@@ -229,7 +229,7 @@ impl PySkill {
     }
 
     /// One plan with a planner of its own (cold start); arguments as `Planner.plan`.
-    #[pyo3(signature = (previous = None, current = None, next = None, support = "right", state = None, *, task = None, com_heights = None))]
+    #[pyo3(signature = (previous = None, current = None, next = None, support = "right", state = None, *, task = None, com_heights = None, state_at = None))]
     #[allow(clippy::too_many_arguments)]
     fn plan(
         &self,
@@ -241,6 +241,7 @@ impl PySkill {
         state: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         com_heights: Option<&Bound<'_, PyAny>>,
+        state_at: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyPlan> {
         let planner = PyPlanner::new(&self.inner);
         let (request, task) = plan_args(
@@ -254,6 +255,7 @@ impl PySkill {
             task,
             com_heights,
         )?;
+        let request = with_state_at(py, request, state_at)?;
         planner.run(py, request, task)
     }
 

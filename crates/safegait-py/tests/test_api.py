@@ -4,6 +4,7 @@ independently with NumPy (eqs. 7-9 of the paper) from the CoM alone."""
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import numpy as np
 import pytest
@@ -203,3 +204,33 @@ def test_footholds_with_a_heading_turn_the_plan(skill: sg.Skill) -> None:
     assert plan.report["verified"]
     assert np.max(np.abs(got["com"] - base["com"] @ rot.T)) <= 1e-9
     assert np.max(np.abs(got["com_vel"] - base["com_vel"] @ rot.T)) <= 1e-9
+
+
+def test_a_plan_through_a_state_inside_the_window(skill: sg.Skill, walker2: sg.Robot) -> None:
+    """``state_at=(t_s, state)``: the plan meets the state's position and velocity at t_s
+    (read back with ``eval``); a time outside the first step or a malformed state is an
+    ``InputError`` naming ``state_at``; a state no plan can pass through is refused."""
+    planner = skill.planner()
+    base = planner.plan(task="task2")
+    t_s = walker2.step_time_s - 0.5 * walker2.double_support_time_s + 0.005
+    s = base.eval(t_s).copy()
+    s[3] += 0.04
+    s[4] -= 0.05
+    plan = planner.plan(task="task2", state=base.eval(0.0), state_at=(t_s, s))
+    assert plan.verified
+    assert np.max(np.abs(plan.eval(t_s)[:6] - s[:6])) <= 1e-6
+    # The part before t_s is free: the plan does not go through the base plan's state there.
+    assert np.max(np.abs(plan.eval(0.5 * t_s)[:6] - base.eval(0.5 * t_s)[:6])) > 1e-6
+    for bad in [(0.0, s), (walker2.step_time_s, s), (float("nan"), s)]:
+        with pytest.raises(sg.InputError) as info:
+            planner.plan(task="task2", state_at=bad)
+        assert info.value.field == "state_at", info.value
+    malformed: list[Any] = [(t_s, s[:6]), (t_s,), "0.5", (t_s, [float("nan")] * 9)]
+    for wrong in malformed:
+        with pytest.raises(sg.InputError) as info:
+            planner.plan(task="task2", state_at=wrong)
+        assert info.value.field == "state_at", info.value
+    kicked = s.copy()
+    kicked[4] -= 2.5
+    with pytest.raises((sg.InfeasibleError, sg.UnsafePlanError)):
+        planner.plan(task="task2", state=base.eval(0.0), state_at=(t_s, kicked))

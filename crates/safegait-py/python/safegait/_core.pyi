@@ -274,6 +274,7 @@ class Skill:
         *,
         task: Optional[str] = None,
         com_heights: Optional[Vec3] = None,
+        state_at: Optional[Tuple[float, State]] = None,
     ) -> Plan:
         """One plan with a planner of its own (cold start); as `Planner.plan`."""
     @property
@@ -311,6 +312,7 @@ class Planner:
         *,
         task: Optional[str] = None,
         com_heights: Optional[Vec3] = None,
+        state_at: Optional[Tuple[float, State]] = None,
     ) -> Plan:
         """Plan two steps (Sections IV-VI), verified on the 1 ms grid; releases the GIL.
 
@@ -321,6 +323,10 @@ class Planner:
             state: the current state [c, dc, ddc] (m, m/s, m/s^2), or None.
             task: instead of footholds, ``"task1"`` or ``"task2"`` (the report names it).
             com_heights: nominal CoM height over previous, current, next (m).
+            state_at: ``(t_s, state)``, a state measured inside the window's first step
+                (0 < t_s < T): the plan passes through its position and velocity at t_s,
+                with its rows kept and verified from t_s on (the part before is past);
+                ``state`` is then only the first desired point.
 
         Raises:
             InputError: malformed arguments (``field`` names the argument).
