@@ -123,6 +123,12 @@ public:
     enum sg_status plan(const struct sg_footholds &footholds, const double *state, Plan &plan) noexcept {
         return sg_plan(h_.get(), &footholds, state, plan.get());
     }
+    // Replan the window through `measured` (9 doubles) at `t_s` s into it (0 < t_s < T):
+    // after a touchdown or a push; the plan holds from `t_s` on (sg_plan_through).
+    enum sg_status plan_through(const struct sg_footholds &footholds, const double *state,
+                                double t_s, const double *measured, Plan &plan) noexcept {
+        return sg_plan_through(h_.get(), &footholds, state, t_s, measured, plan.get());
+    }
 
 private:
     detail::Handle<struct sg_planner, sg_planner_free> h_;

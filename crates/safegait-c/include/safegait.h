@@ -330,6 +330,26 @@ enum sg_status sg_plan(struct sg_planner *planner,
                        const double *state,
                        struct sg_plan *plan);
 
+// Replan the window through a state measured inside its first step: `measured` (9
+// doubles `[c, dc, ddc]`, world frame) at `t_s` seconds from the window's start, `0 < t_s
+// < T` (after a touchdown or a push, between two cycle starts). The plan meets its position
+// and velocity at `t_s` exactly, and its constraints are kept and verified on the 1 ms grid
+// from `t_s` on only: the part before `t_s` is past and must not be executed (evaluate the
+// plan at `t >= t_s`). `state` is the window's start as before (NULL allowed), now only the
+// first desired point. Returns as `sg_plan`; a measured state that no plan can pass
+// through gives `SG_ERROR_INFEASIBLE` (there is no closest safe plan to fall back to: keep
+// executing the previous plan), a `t_s` outside the first step `SG_ERROR_INPUT` (field
+// `state_at`).
+//
+// # Safety
+// As `sg_plan`; `measured` is readable for 9 doubles.
+enum sg_status sg_plan_through(struct sg_planner *planner,
+                               const struct sg_footholds *footholds,
+                               const double *state,
+                               double t_s,
+                               const double *measured,
+                               struct sg_plan *plan);
+
 // The planned state `eta(t)` into `out` (9 doubles `[c, dc, ddc]`, world frame; m, m/s,
 // m/s^2), `t` in seconds from the start of the plan, clamped to `[0, 2T]`. Allocates
 // nothing, for a control loop evaluating the plan at 1 kHz (about 1-2 us).

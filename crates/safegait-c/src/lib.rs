@@ -1041,59 +1041,115 @@ pub unsafe extern "C" fn sg_plan(
 ) -> sg_status {
     entry(|| {
         // SAFETY: the caller's contract.
-        let planner = &mut unsafe { get_mut(planner, "planner") }?.planner;
+        let request = unsafe { request_from(footholds, state) }?;
         // SAFETY: the caller's contract.
-        let footholds = from_c_footholds(unsafe { get(footholds, "footholds") }?)?;
+        unsafe { plan_request(planner, &request, plan) }
+    })
+}
+
+/// Replan the window through a state measured inside its first step: `measured` (9
+/// doubles `[c, dc, ddc]`, world frame) at `t_s` seconds from the window's start, `0 < t_s
+/// < T` (after a touchdown or a push, between two cycle starts). The plan meets its position
+/// and velocity at `t_s` exactly, and its constraints are kept and verified on the 1 ms grid
+/// from `t_s` on only: the part before `t_s` is past and must not be executed (evaluate the
+/// plan at `t >= t_s`). `state` is the window's start as before (NULL allowed), now only the
+/// first desired point. Returns as `sg_plan`; a measured state that no plan can pass
+/// through gives `SG_ERROR_INFEASIBLE` (there is no closest safe plan to fall back to: keep
+/// executing the previous plan), a `t_s` outside the first step `SG_ERROR_INPUT` (field
+/// `state_at`).
+///
+/// # Safety
+/// As `sg_plan`; `measured` is readable for 9 doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sg_plan_through(
+    planner: *mut sg_planner,
+    footholds: *const sg_footholds,
+    state: *const f64,
+    t_s: f64,
+    measured: *const f64,
+    plan: *mut sg_plan,
+) -> sg_status {
+    entry(|| {
         // SAFETY: the caller's contract.
-        let slot = &mut unsafe { get_mut(plan, "plan") }?.plan;
-        let initial_state = if state.is_null() {
-            None
-        } else {
-            // SAFETY: readable for 9 doubles by the caller's contract.
-            Some(Eta::from_column_slice(unsafe {
-                std::slice::from_raw_parts(state, 9)
-            }))
-        };
-        let request = PlanRequest {
-            footholds,
-            initial_state,
-            com_heights_m: None,
-            next_step: None,
-            state_at: None,
-        };
-        let result = match slot {
-            Some(p) => planner.plan_into(&request, p),
-            None => match planner.plan(&request) {
-                Ok(p) => {
-                    *slot = Some(p);
-                    Ok(())
-                }
-                Err(e) => {
-                    let e = match e {
+        let request = unsafe { request_from(footholds, state) }?;
+        // SAFETY: the caller's contract.
+        let at = unsafe { eta_from(measured) }.ok_or_else(|| Failure::null("measured"))?;
+        let request = request.with_state_at(t_s, at);
+        // SAFETY: the caller's contract.
+        unsafe { plan_request(planner, &request, plan) }
+    })
+}
+
+/// 9 doubles as a state, `None` for NULL.
+///
+/// # Safety
+/// `p` is NULL or readable for 9 doubles.
+unsafe fn eta_from(p: *const f64) -> Option<Eta> {
+    // SAFETY: readable for 9 doubles by the caller's contract.
+    (!p.is_null()).then(|| Eta::from_column_slice(unsafe { std::slice::from_raw_parts(p, 9) }))
+}
+
+/// The request of `sg_plan`: the footholds and the optional current state.
+///
+/// # Safety
+/// `footholds` points to an `sg_footholds`; `state` is NULL or readable for 9 doubles.
+unsafe fn request_from(
+    footholds: *const sg_footholds,
+    state: *const f64,
+) -> Result<PlanRequest, Failure> {
+    // SAFETY: the caller's contract.
+    let footholds = from_c_footholds(unsafe { get(footholds, "footholds") }?)?;
+    let mut request = PlanRequest::new(footholds);
+    // SAFETY: the caller's contract.
+    request.initial_state = unsafe { eta_from(state) };
+    Ok(request)
+}
+
+/// Plan `request` into the handle `plan` (the body of `sg_plan` and `sg_plan_through`).
+///
+/// # Safety
+/// `planner` and `plan` are valid and not used by another thread during the call.
+unsafe fn plan_request(
+    planner: *mut sg_planner,
+    request: &PlanRequest,
+    plan: *mut sg_plan,
+) -> Result<(), Failure> {
+    // SAFETY: the caller's contract.
+    let planner = &mut unsafe { get_mut(planner, "planner") }?.planner;
+    // SAFETY: the caller's contract.
+    let slot = &mut unsafe { get_mut(plan, "plan") }?.plan;
+    let result = match slot {
+        Some(p) => planner.plan_into(request, p),
+        None => match planner.plan(request) {
+            Ok(p) => {
+                *slot = Some(p);
+                Ok(())
+            }
+            Err(e) => {
+                let e = match e {
+                    PlanError::NotCapturable {
+                        error_m,
+                        binding,
+                        plan,
+                    } => {
+                        *slot = Some((*plan).clone());
                         PlanError::NotCapturable {
                             error_m,
                             binding,
                             plan,
-                        } => {
-                            *slot = Some((*plan).clone());
-                            PlanError::NotCapturable {
-                                error_m,
-                                binding,
-                                plan,
-                            }
                         }
-                        PlanError::Unsafe { report, plan } => {
-                            *slot = Some((*plan).clone());
-                            PlanError::Unsafe { report, plan }
-                        }
-                        other => other,
-                    };
-                    Err(e)
-                }
-            },
-        };
-        result.map_err(|e| Failure::plan(&e))
-    })
+                    }
+                    PlanError::Unsafe { report, plan } => {
+                        *slot = Some((*plan).clone());
+                        PlanError::Unsafe { report, plan }
+                    }
+                    other => other,
+                };
+                Err(e)
+            }
+        },
+    };
+    result.map_err(|e| Failure::plan(&e))
 }
 
 /// The plan in a handle, or `SG_ERROR_NO_PLAN`.

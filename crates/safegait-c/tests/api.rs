@@ -40,6 +40,24 @@ fn robot() -> *mut sg_robot {
     robot
 }
 
+/// The default skill of `robot` (learned through the C API), a planner of it and an empty
+/// plan handle.
+fn learned(robot: *const sg_robot) -> (*mut sg_skill, *mut sg_planner, *mut sg_plan) {
+    // SAFETY: valid handles and out-pointers.
+    unsafe {
+        let mut skill = ptr::null_mut();
+        assert_eq!(
+            sg_skill_learn(robot, ptr::null(), ptr::null(), 0, &mut skill),
+            sg_status::SG_OK
+        );
+        let mut planner = ptr::null_mut();
+        assert_eq!(sg_planner_new(skill, &mut planner), sg_status::SG_OK);
+        let mut plan = ptr::null_mut();
+        assert_eq!(sg_plan_new(&mut plan), sg_status::SG_OK);
+        (skill, planner, plan)
+    }
+}
+
 /// Plan Task 2 with a planner of `skill` and return the report and the plan's samples.
 fn plan_task2(robot: *const sg_robot, skill: *const sg_skill) -> (sg_report, Vec<f64>) {
     // SAFETY: valid handles and out-pointers throughout.
@@ -83,15 +101,7 @@ fn footholds_with_a_heading_plan_as_in_rust() {
     let r = robot();
     // SAFETY: valid handles and out-pointers throughout.
     unsafe {
-        let mut skill = ptr::null_mut();
-        assert_eq!(
-            sg_skill_learn(r, ptr::null(), ptr::null(), 0, &mut skill),
-            sg_status::SG_OK
-        );
-        let mut planner = ptr::null_mut();
-        assert_eq!(sg_planner_new(skill, &mut planner), sg_status::SG_OK);
-        let mut plan = ptr::null_mut();
-        assert_eq!(sg_plan_new(&mut plan), sg_status::SG_OK);
+        let (skill, planner, plan) = learned(r);
         let v = |p: nalgebra::Vector3<f64>| [p.x, p.y, p.z];
         let f = sg_footholds {
             previous: v(f_rs.previous),
@@ -394,6 +404,71 @@ fn a_skill_is_shared_by_its_planners() {
             .collect();
         let ends: Vec<[f64; 9]> = threads.into_iter().map(|t| t.join().unwrap()).collect();
         assert_eq!(ends[0], ends[1]);
+        sg_robot_free(robot);
+    }
+}
+
+#[test]
+fn a_replan_through_a_measured_state_meets_it_or_says_why_not() {
+    let robot = robot();
+    // SAFETY: valid handles and out-pointers throughout; `measured` holds 9 doubles.
+    unsafe {
+        let (skill, planner, plan) = learned(robot);
+        let mut f = std::mem::zeroed::<sg_footholds>();
+        assert_eq!(sg_task_footholds(robot, 2, &mut f), sg_status::SG_OK);
+        assert_eq!(sg_plan(planner, &f, ptr::null(), plan), sg_status::SG_OK);
+        let mut tt = 0.0;
+        assert_eq!(sg_robot_step_time(robot, &mut tt), sg_status::SG_OK);
+        // Just after the touchdown, the velocity kicked by a push.
+        let t_s = 0.92 * tt;
+        let (mut start, mut measured) = ([0.0; 9], [0.0; 9]);
+        assert_eq!(
+            sg_plan_eval(plan, 0.0, start.as_mut_ptr()),
+            sg_status::SG_OK
+        );
+        assert_eq!(
+            sg_plan_eval(plan, t_s, measured.as_mut_ptr()),
+            sg_status::SG_OK
+        );
+        measured[3] += 0.04;
+        measured[4] -= 0.05;
+        let s = sg_plan_through(planner, &f, start.as_ptr(), t_s, measured.as_ptr(), plan);
+        assert_eq!(s, sg_status::SG_OK, "{:?}", text(sg_last_error_message()));
+        let mut at = [0.0; 9];
+        assert_eq!(sg_plan_eval(plan, t_s, at.as_mut_ptr()), sg_status::SG_OK);
+        for k in 0..6 {
+            assert!(
+                (at[k] - measured[k]).abs() < 1e-6,
+                "k={k}: {} vs {}",
+                at[k],
+                measured[k]
+            );
+        }
+        let mut r = sg_report::default();
+        assert_eq!(sg_plan_report(plan, &mut r), sg_status::SG_OK);
+        assert_eq!(r.verified, 1);
+        // A time outside the first step names the field; a NULL state is refused.
+        for bad in [0.0, tt, f64::NAN] {
+            let s = sg_plan_through(planner, &f, start.as_ptr(), bad, measured.as_ptr(), plan);
+            assert_eq!(s, sg_status::SG_ERROR_INPUT, "t = {bad}");
+            assert_eq!(text(last_error().field).as_deref(), Some("state_at"));
+        }
+        let s = sg_plan_through(planner, &f, start.as_ptr(), t_s, ptr::null(), plan);
+        assert_eq!(s, sg_status::SG_ERROR_NULL);
+        assert_eq!(text(last_error().field).as_deref(), Some("measured"));
+        // 2.5 m/s sideways: no plan passes through it.
+        measured[4] -= 2.5;
+        let s = sg_plan_through(planner, &f, start.as_ptr(), t_s, measured.as_ptr(), plan);
+        assert!(
+            matches!(
+                s,
+                sg_status::SG_ERROR_INFEASIBLE | sg_status::SG_ERROR_UNSAFE
+            ),
+            "{s:?}"
+        );
+        sg_plan_free(plan);
+        sg_planner_free(planner);
+        sg_skill_free(skill);
         sg_robot_free(robot);
     }
 }
