@@ -470,6 +470,46 @@ mod step_adjust {
     }
 
     #[test]
+    fn a_state_part_of_the_way_is_planned_through_when_the_measured_one_cannot_be() {
+        // coman-push pushed right with 12 N s at 4.4 s: after the touchdown no plan passes
+        // through the measured state (its DCM is outside the robust rows just after it).
+        // Without bisections the active plan goes on and the walk falls; with the default
+        // two, the window is replanned through a state part of the way and the walk stops.
+        let bisect = coman_push_with("", 4.4, 12.0, "right");
+        assert_eq!(
+            bisect.step_adjustment.touchdown_bisections, 2,
+            "the default"
+        );
+        let bank = GeneratorSet::lc_kmp(&bisect).expect("skills");
+        let kinds = |s: &safegait::walk::WalkSummary| -> Vec<String> {
+            s.replan_events
+                .iter()
+                .filter(|e| e.kind.starts_with("after_touchdown"))
+                .map(|e| e.kind.clone())
+                .collect()
+        };
+        let res = walk_with(&bisect, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert_eq!(
+            kinds(s),
+            ["after_touchdown_partial"],
+            "{:?}",
+            s.replan_events
+        );
+        assert!(s.violation_max_dense <= 1e-9);
+        let exact_only = coman_push_with(
+            "[step_adjustment]\ntouchdown_bisections = 0\n",
+            4.4,
+            12.0,
+            "right",
+        );
+        let res = walk_with(&exact_only, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(res.summary.fell);
+        assert_eq!(kinds(&res.summary), ["after_touchdown_refused"]);
+    }
+
+    #[test]
     fn a_replan_inside_the_step_that_would_fall_keeps_the_active_plan() {
         // coman-push pushed left with 8.75 N s on the tick of a cycle replan (4.0 s): open
         // loop survives it, and the replan inside the step one tick later would fall, so the
@@ -540,7 +580,10 @@ mod step_adjust {
                 p.z
             ));
         }
-        let sc = stairs_with(&format!("{PUSH_44}\n{regions}"));
+        // 50 N s forward: on its own footholds the walk survives 44 N s (the replan after
+        // the touchdown keeps the reference on the measured state) and falls from 46 N s.
+        let push = PUSH_44.replace("44.0", "50.0");
+        let sc = stairs_with(&format!("{push}\n{regions}"));
         assert_eq!(sc.step_adjustment.regions.len(), base.footholds.len() - 2);
         let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
         let res = walk_with(&sc, &bank, Mode::ClosedLoop, false).expect("a walk, not an error");

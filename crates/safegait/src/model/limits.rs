@@ -111,6 +111,10 @@ pub const GRID_RANGE_M: Interval = Interval::new(0.005, 0.5);
 /// Candidate footholds planned per decision, `[step_adjustment] max_plans`: each costs a plan.
 pub const MAX_PLANS: (usize, usize) = (1, 10_000);
 
+/// Bisections of the replan after a touchdown, `[step_adjustment] touchdown_bisections`
+/// (each costs at most one plan; 0: the measured state only).
+pub const TOUCHDOWN_BISECTIONS: (usize, usize) = (0, 10);
+
 /// Narrowest CoM height window over both feet of a double support (m) that a step's rise
 /// may leave (`height range - |rise|`, eq. 23 on both feet): the planner tightens the
 /// vertical rows by 1e-6 m on each side, and a rise exactly at a limit equal to the height

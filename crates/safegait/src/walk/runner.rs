@@ -99,8 +99,9 @@ pub struct ReplanEvent {
     /// `not_capturable` (closest safe plan executed), `kept_plan` (the current plan continued
     /// instead, because the robot falls with the closest safe plan or the replan), `failed`
     /// (previous plan continued), `after_touchdown` (the window replanned through the
-    /// measured state after its touchdown) or `after_touchdown_refused` (no such plan; the
-    /// active plan goes on).
+    /// measured state after its touchdown), `after_touchdown_partial` (through a state part
+    /// of the way to it, none passing through it) or `after_touchdown_refused` (no such plan;
+    /// the active plan goes on).
     pub kind: String,
     /// The planner's message.
     pub message: String,
@@ -479,15 +480,32 @@ impl<'a> Walker<'a> {
             "after the touchdown (t = {:.3} s in the window) the measured DCM is {:.4} m from the plan's",
             r.tau, r.dcm_error_m
         );
+        // The plans made, not their time: the walk's output stays the same bytes run to run.
+        let searched = match r.plans {
+            1 => "1 plan".to_string(),
+            n => format!("{n} plans"),
+        };
         let (kind, message) = match r.plan {
             Ok(p) if p.report.verified => {
                 if !self.falls_with(&p, &self.footholds) || self.falls_with(active, &self.footholds)
                 {
                     self.accept(p);
-                    (
-                        "after_touchdown",
-                        format!("{what}: the window is replanned through the measured state"),
-                    )
+                    if r.share >= 1.0 {
+                        (
+                            "after_touchdown",
+                            format!(
+                                "{what}: the window is replanned through the measured state ({searched})"
+                            ),
+                        )
+                    } else {
+                        (
+                            "after_touchdown_partial",
+                            format!(
+                                "{what}: no plan passes through the measured state; the window is replanned through the state {:.0} % of the way from the plan's to it ({searched})",
+                                100.0 * r.share
+                            ),
+                        )
+                    }
                 } else {
                     (
                         "kept_plan",
@@ -500,13 +518,13 @@ impl<'a> Walker<'a> {
             Ok(_) => (
                 "after_touchdown_refused",
                 format!(
-                    "{what}; the replan through the measured state did not verify: the active plan goes on"
+                    "{what}; the replan through the measured state did not verify ({searched}): the active plan goes on"
                 ),
             ),
             Err(f) => (
                 "after_touchdown_refused",
                 format!(
-                    "{what}; no plan passes through the measured state ({}): the active plan goes on",
+                    "{what}; no plan passes through the measured state ({}) nor a state between it and the plan's ({searched}): the active plan goes on",
                     f.error
                 ),
             ),

@@ -102,6 +102,11 @@ pub struct StepAdjustSettings {
     /// measured DCM outside the band replans the window through the measured state
     /// ([`replan_after_touchdown`]; its rows from that time on, footholds as they are).
     pub replan_after_touchdown: bool,
+    /// When no plan passes through the measured state after a touchdown: bisections for
+    /// the largest share `lambda` of the way from the plan's state to the measured one
+    /// that a plan can pass through (each at most one more plan; 0: the measured state
+    /// only). See [`replan_after_touchdown`].
+    pub touchdown_bisections: usize,
     /// Allowed stepping regions; empty: the whole floor at the nominal foothold's height.
     pub regions: Vec<SteppingRegion>,
 }
@@ -115,6 +120,7 @@ impl Default for StepAdjustSettings {
             max_plans: 1,
             step_times_s: Vec::new(),
             replan_after_touchdown: true,
+            touchdown_bisections: 2,
             regions: Vec::new(),
         }
     }
@@ -948,7 +954,15 @@ pub struct TouchdownReplan {
     pub tau: f64,
     /// Largest axis distance between the measured DCM and the plan's (m).
     pub dcm_error_m: f64,
-    /// The plan through the measured state, or the planner's refusal.
+    /// The share of the way from the active plan's state to the measured one that the
+    /// plan passes through: 1 for the measured state itself, less when only a state
+    /// between them could be planned through (0 with no plan).
+    pub share: f64,
+    /// Plans made.
+    pub plans: usize,
+    /// The time they took (ms).
+    pub search_ms: f64,
+    /// The plan (verified), or the planner's answer for the measured state.
     pub plan: Result<CyclePlan, CycleFailure>,
 }
 
@@ -959,6 +973,14 @@ pub struct TouchdownReplan {
 /// verification from `tau` on, the footholds as they are: the foot has landed). At most
 /// once per window, with a generator that can ([`Generator::plans_through_state_at`]
 /// (crate::plan::Generator)). `None` when no replan is due.
+///
+/// When no plan passes through the measured state (its DCM outside the robust rows just
+/// after `tau`, say), the closest state that one does, along the line from the active
+/// plan's state at `tau` (`lambda = 0`, which the active plan itself passes through) to the
+/// measured one (`lambda = 1`), is found by [`StepAdjustSettings::touchdown_bisections`]
+/// bisections on `lambda`: the plan through the largest `lambda` found is the one handed
+/// over, like the closest safe plan of a cycle replan. It is safe for the state it passes
+/// through; the robot is `(1 - lambda)` of the error away from it.
 ///
 /// Why: the plan a push leaves the controller with (the closest safe plan of the replan
 /// inside the step) can start centimetres from the measured state. After the touchdown the
@@ -1006,24 +1028,58 @@ pub fn replan_after_touchdown(
         return None;
     }
     recovery.touchdown_window = Some(active.start_tick);
-    let plan = plan_cycle_through(
-        ctx.generators,
-        &sc.robot,
-        &sc.formulation.constraints,
-        footholds,
-        active.cycle,
-        Some(active.eval(0.0)),
-        Some(TimedState {
-            t_s: tau,
-            state: *measured,
-        }),
-        active.start_s,
-        active.start_tick,
-        active.final_plan,
-    );
+    let t0 = std::time::Instant::now();
+    let through = |lambda: f64| {
+        // Position and velocity `lambda` of the way; the measured acceleration (free in the
+        // plan: only position and velocity are met).
+        let mut state = *measured;
+        for i in 0..6 {
+            state[i] = planned[i] + lambda * (measured[i] - planned[i]);
+        }
+        plan_cycle_through(
+            ctx.generators,
+            &sc.robot,
+            &sc.formulation.constraints,
+            footholds,
+            active.cycle,
+            Some(active.eval(0.0)),
+            Some(TimedState { t_s: tau, state }),
+            active.start_s,
+            active.start_tick,
+            active.final_plan,
+        )
+    };
+    let verified =
+        |p: &Result<CyclePlan, CycleFailure>| p.as_ref().is_ok_and(|p| p.report.verified);
+    let mut plan = through(1.0);
+    let (mut plans, mut share) = (1, 1.0);
+    if !verified(&plan) {
+        share = 0.0;
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..settings.touchdown_bisections {
+            let lambda = 0.5 * (lo + hi);
+            let p = through(lambda);
+            plans += 1;
+            if let Some(mut found) = p.ok().filter(|p| p.report.verified) {
+                lo = lambda;
+                share = lambda;
+                // The walk's joins measure the plan against the state the robot is in.
+                found.requested_at = Some(TimedState {
+                    t_s: tau,
+                    state: *measured,
+                });
+                plan = Ok(found);
+            } else {
+                hi = lambda;
+            }
+        }
+    }
     Some(TouchdownReplan {
         tau,
         dcm_error_m,
+        share,
+        plans,
+        search_ms: t0.elapsed().as_secs_f64() * 1e3,
         plan,
     })
 }

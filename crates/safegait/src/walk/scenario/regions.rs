@@ -10,6 +10,7 @@ use super::super::step_adjust::{StepAdjustSettings, SteppingRegion};
 use super::file::{Loc, ScenarioFile, counted, ranged};
 use crate::model::limits::{
     COORDINATE_RANGE_M, DCM_BAND_RANGE_M, GRID_RANGE_M, MAX_PLANS, STEP_TIME_RANGE_S,
+    TOUCHDOWN_BISECTIONS,
 };
 
 /// Height difference below which a foothold stands on a region's surface (m).
@@ -143,6 +144,19 @@ pub(super) fn step_adjustment(
             None => d.step_times_s,
         },
         replan_after_touchdown: t.replan_after_touchdown.unwrap_or(d.replan_after_touchdown),
+        touchdown_bisections: t
+            .touchdown_bisections
+            .map(|n| {
+                counted(
+                    loc,
+                    (table, None, "touchdown_bisections"),
+                    n,
+                    TOUCHDOWN_BISECTIONS,
+                    "the bisections of the replan after a touchdown",
+                )
+            })
+            .transpose()?
+            .unwrap_or(d.touchdown_bisections),
         regions,
     })
 }
