@@ -114,7 +114,7 @@ fn evaluate_inline(args: Evaluate) -> Measured {
         }
         // The first lane measured (all of them but for a plan's past).
         let first = (0..mlanes)
-            .find(|&l| times[k0 + l] >= from_s)
+            .find(|&l| !super::scan::before(times[k0 + l], from_s))
             .unwrap_or(mlanes);
         measure_cop(cons, phases, k0, first..mlanes, &cop, &mut m, nan_inf);
         for l in first..mlanes {

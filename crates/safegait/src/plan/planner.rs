@@ -26,7 +26,7 @@ use super::evaluate::{Evaluate, Measured, WorldSamples, evaluate};
 use super::point_rows::{NEXT_START_ROWS, PointRows};
 use super::problem::Problem;
 use super::report::{DcmErrors, PlanReport, QpStats, StageTiming, Timing, Warning};
-use super::scan::{Margins, ScanMode, Scratch, Stats, margins, neighbours, scan};
+use super::scan::{Margins, ScanMode, Scratch, Stats, before, margins, neighbours, scan};
 use super::settings::PlannerSettings;
 use super::two_step::Plan;
 
@@ -167,7 +167,10 @@ struct RowSource<'a> {
 impl RowSource<'_> {
     /// Whether time index `k` lies before the rows of the plan begin.
     fn is_past(&self, k: usize) -> bool {
-        self.times.times().get(k).is_some_and(|&t| t < self.from_s)
+        self.times
+            .times()
+            .get(k)
+            .is_some_and(|&t| before(t, self.from_s))
     }
 
     /// Add row `i` of `phase` at time index `k` to the QP (tightened by its family's

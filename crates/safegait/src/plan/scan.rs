@@ -108,6 +108,14 @@ pub(super) struct ScanMode<'m> {
     pub(super) from_s: f64,
 }
 
+/// Whether time `t` (s) lies before `from_s`, the time the rows of a plan through a state
+/// inside the window begin at ([`ScanMode::from_s`]). A grid time equal to `from_s` up to
+/// rounding is not before it: its rows are kept.
+#[inline]
+pub(super) fn before(t: f64, from_s: f64) -> bool {
+    t < from_s - 1e-9
+}
+
 /// The scanned time after `k`: every `stride`-th, and always the last.
 #[inline]
 pub(super) fn next_time(k: usize, stride: usize, n: usize) -> usize {
@@ -391,7 +399,7 @@ pub(super) fn scan_inline(args: Scan) -> Stats {
         // Lanes of one phase at a time (a block holds at most one phase change per
         // boundary it straddles), from the first time at or after `from_s`.
         let mut l0 = 0;
-        while l0 < m && times.times()[ks[l0]] < mode.from_s {
+        while l0 < m && before(times.times()[ks[l0]], mode.from_s) {
             l0 += 1;
         }
         while l0 < m {
