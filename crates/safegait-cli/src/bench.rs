@@ -294,6 +294,15 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             p.median_ratio,
             p.p99_ratio
         );
+        if let Some(a) = &p.after_touchdown_ms {
+            outln!(
+                "\nreplan after the touchdown ({} states after a touchdown with the DCM outside the band x {} repeats; plans per replan, bisections included: median {})\n| replan (ms) | median | p95 | p99 | max |\n|---|---|---|---|---|",
+                p.touchdown_requests,
+                p.repeats,
+                p.after_touchdown_plans_median
+            );
+            outln!("{}", row("after the touchdown", a));
+        }
     }
     if !scaling.is_empty() {
         outln!(

@@ -6,7 +6,9 @@
 //! window from the re-anchored start on the nominal footholds (one plan); the *adjusted*
 //! replan makes the whole decision of [`plan_adjusted`] (ranking the candidate footholds,
 //! planning the best [`max_plans`](crate::walk::StepAdjustSettings::max_plans), choosing).
-//! Both are timed on the same requests, alternating, in one run.
+//! Both are timed on the same requests, alternating, in one run. The same pushes also
+//! give the states after a touchdown that trigger [`replan_after_touchdown`], whose
+//! whole replan (bisections included) is timed too.
 
 use std::time::Instant;
 
@@ -16,7 +18,9 @@ use super::bench::Summary;
 use crate::sim::push::{Push, PushDirection, PushSize};
 use crate::walk::horizon::{CyclePlan, plan_cycle};
 use crate::walk::runner::{Mode, WalkError, Walker};
-use crate::walk::step_adjust::{PlanContext, PushReplan, Recovery, detect_push, plan_adjusted};
+use crate::walk::step_adjust::{
+    PlanContext, PushReplan, Recovery, detect_push, plan_adjusted, replan_after_touchdown,
+};
 use crate::walk::{Foothold, GeneratorSet, Scenario};
 
 /// The push-replan series of `safegait bench`.
@@ -42,6 +46,59 @@ pub struct PushReplanBench {
     pub ranked_median: f64,
     /// Requests whose decision moved the foothold.
     pub moved: usize,
+    /// States after a touchdown whose DCM left the band (the walks of the same pushes).
+    pub touchdown_requests: usize,
+    /// The replan after the touchdown ([`replan_after_touchdown`]: through the measured
+    /// state, with its bisections when no plan passes through it), ms; `None` without such
+    /// states.
+    pub after_touchdown_ms: Option<Summary>,
+    /// Plans per replan after the touchdown (median).
+    pub after_touchdown_plans_median: f64,
+}
+
+/// A state after a touchdown that triggers [`replan_after_touchdown`]: the walk's footholds,
+/// active plan, tick and measured state.
+struct TouchdownState {
+    footholds: Vec<Foothold>,
+    active: CyclePlan,
+    tick: u64,
+    measured: crate::model::Eta,
+}
+
+/// Walk `scenario` in closed loop with `push` until, after the push, a touchdown replan is
+/// due ([`replan_after_touchdown`] answers, asked with a recovery of its own so the walk's
+/// is untouched); within 2 s of the push.
+fn touchdown_state(
+    scenario: &Scenario,
+    generators: &GeneratorSet,
+    push: Push,
+) -> Result<Option<TouchdownState>, WalkError> {
+    let ctx = PlanContext {
+        generators,
+        scenario,
+    };
+    let mut w = Walker::new(scenario, generators, Mode::ClosedLoop, false)?;
+    w.set_future_pushes(vec![push]);
+    while !w.finished() && w.time_s() < push.time_s + 2.0 {
+        if w.time_s() > push.time_s
+            && let Some(active) = w.active_plan()
+        {
+            let measured = w.measured_state();
+            let mut probe = Recovery::default();
+            if replan_after_touchdown(&ctx, w.footholds(), active, w.tick(), &measured, &mut probe)
+                .is_some()
+            {
+                return Ok(Some(TouchdownState {
+                    footholds: w.footholds().to_vec(),
+                    active: active.clone(),
+                    tick: w.tick(),
+                    measured,
+                }));
+            }
+        }
+        w.step();
+    }
+    Ok(None)
 }
 
 /// A detected push: the walk's footholds and active plan at that tick, and the replan.
@@ -161,6 +218,34 @@ pub fn bench_push_replans(
             drop(f);
         }
     }
+    // The replan after the touchdown, on the states the same pushes lead to.
+    let mut touchdowns = Vec::new();
+    for p in pushes {
+        if let Some(s) = touchdown_state(scenario, generators, *p)? {
+            touchdowns.push(s);
+        }
+    }
+    let (mut after, mut after_plans) = (Vec::new(), Vec::new());
+    for s in &touchdowns {
+        for r in 0..repeats.max(1) {
+            let mut recovery = Recovery::default();
+            let t0 = Instant::now();
+            let d = replan_after_touchdown(
+                &ctx,
+                &s.footholds,
+                &s.active,
+                s.tick,
+                &s.measured,
+                &mut recovery,
+            );
+            after.push(t0.elapsed().as_secs_f64() * 1e3);
+            if r == 0
+                && let Some(d) = &d
+            {
+                after_plans.push(d.plans as f64);
+            }
+        }
+    }
     let (fixed_ms, adjusted_ms) = (Summary::of(&fixed), Summary::of(&adjusted));
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
     Ok(PushReplanBench {
@@ -174,5 +259,8 @@ pub fn bench_push_replans(
         plans_median: Summary::of(&plans).median,
         ranked_median: Summary::of(&ranked).median,
         moved,
+        touchdown_requests: touchdowns.len(),
+        after_touchdown_ms: (!after.is_empty()).then(|| Summary::of(&after)),
+        after_touchdown_plans_median: Summary::of(&after_plans).median,
     })
 }
