@@ -323,7 +323,7 @@ impl Core {
                 rank: skill.basis.rank(),
                 margin: margin[Family::Dcm.index()],
             },
-            from_s: problem.state_at.map_or(0.0, |(t, _)| t),
+            from_s: problem.rows_from_s(),
         };
         self.assemble(skill, &problem, &rows);
         // A state inside the window is met exactly from the first solve on: there is no
@@ -336,9 +336,8 @@ impl Core {
             rows.points.add_state_at(
                 &mut self.solver,
                 &mut self.scratch,
-                (*t, state),
-                &self.at_state,
-                k,
+                state,
+                (*t, &self.at_state, k),
             );
         }
         stages.assembly = ms_since(start);
@@ -659,7 +658,7 @@ impl Core {
         );
         let t_ver = Instant::now();
         // A plan through a state inside the window is verified from that state's time on.
-        let from_s = problem.state_at.map_or(0.0, |(t, _)| t);
+        let from_s = problem.rows_from_s();
         let (mut dense, mut grid) = self.verify(skill, compiled, z, &generation, from_s);
         let label_of = |w: Option<(Phase, usize, usize)>, times: &TimeTable| {
             w.map(|(p, i, k)| compiled.row_at(&compiled.templates(p)[i], times, k).label)

@@ -138,33 +138,19 @@ impl PointRows<'_> {
         s: &mut Scratch,
         state: &Eta,
     ) {
-        self.add_state(solver, s, state, self.at_0, 0.0, 0);
+        self.add_state_at(solver, s, state, (0.0, self.at_0, 0));
     }
 
-    /// Add the state inside the window ([`PlanRequest::state_at`](crate::model::PlanRequest)):
-    /// the equalities `c(t) = c` and `dc(t) = dc` of `state` at local time `t`, with the
+    /// The six equalities `c(t) = c` and `dc(t) = dc` of `state` at local time `t`, with the
     /// basis values `bv` there (layout of `KernelBasis::eval_into`) and `k` the time index
-    /// nearest `t` in the plan's table.
+    /// nearest `t` in the plan's table: the exact start (`t = 0`) or the state inside the
+    /// window ([`PlanRequest::state_at`](crate::model::PlanRequest)).
     pub(super) fn add_state_at(
         &self,
         solver: &mut ActiveSetSolver<std::sync::Arc<DenseQp>>,
         s: &mut Scratch,
-        (t, state): (f64, &Eta),
-        bv: &[f64],
-        k: usize,
-    ) {
-        self.add_state(solver, s, state, bv, t, k);
-    }
-
-    /// The six equalities on position and velocity of `state` at `t` (basis values `bv`).
-    fn add_state(
-        &self,
-        solver: &mut ActiveSetSolver<std::sync::Arc<DenseQp>>,
-        s: &mut Scratch,
         state: &Eta,
-        bv: &[f64],
-        t: f64,
-        k: usize,
+        (t, bv, k): (f64, &[f64], usize),
     ) {
         let phase = self.cons.phases.phase_at(t);
         for i in 0..6 {

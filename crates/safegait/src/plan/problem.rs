@@ -34,6 +34,11 @@ pub(crate) struct Problem {
 }
 
 impl Problem {
+    /// The time the plan's rows begin at (s): that of the state inside the window, else 0.
+    pub(crate) fn rows_from_s(&self) -> f64 {
+        self.state_at.map_or(0.0, |(t, _)| t)
+    }
+
     /// Validate `request` for the skill's robot and set up its canonical-frame problem. A
     /// current state outside the rows at `t = 0` is refused (phase one), or, with
     /// `project_state`, moved to the nearest capturable state.

@@ -485,36 +485,38 @@ impl<'a> Walker<'a> {
             1 => "1 plan".to_string(),
             n => format!("{n} plans"),
         };
+        // No worse than the active plan: kept unless the robot falls with it and not with
+        // the active plan.
         let (kind, message) = match r.plan {
-            Ok(p) if p.report.verified => {
-                if !self.falls_with(&p, &self.footholds) || self.falls_with(active, &self.footholds)
-                {
-                    self.accept(p);
-                    if r.share >= 1.0 {
-                        (
-                            "after_touchdown",
-                            format!(
-                                "{what}: the window is replanned through the measured state ({searched})"
-                            ),
-                        )
-                    } else {
-                        (
-                            "after_touchdown_partial",
-                            format!(
-                                "{what}: no plan passes through the measured state; the window is replanned through the state {:.0} % of the way from the plan's to it ({searched})",
-                                100.0 * r.share
-                            ),
-                        )
-                    }
+            Ok(p)
+                if p.report.verified
+                    && (!self.falls_with(&p, &self.footholds)
+                        || self.falls_with(active, &self.footholds)) =>
+            {
+                self.accept(p);
+                if r.share >= 1.0 {
+                    (
+                        "after_touchdown",
+                        format!(
+                            "{what}: the window is replanned through the measured state ({searched})"
+                        ),
+                    )
                 } else {
                     (
-                        "kept_plan",
+                        "after_touchdown_partial",
                         format!(
-                            "{what}; with the replan through the measured state the robot falls within the walk and not with the active plan: the active plan goes on"
+                            "{what}: no plan passes through the measured state; the window is replanned through the state {:.0} % of the way from the plan's to it ({searched})",
+                            100.0 * r.share
                         ),
                     )
                 }
             }
+            Ok(p) if p.report.verified => (
+                "kept_plan",
+                format!(
+                    "{what}; with the replan through the measured state the robot falls within the walk and not with the active plan: the active plan goes on"
+                ),
+            ),
             Ok(_) => (
                 "after_touchdown_refused",
                 format!(

@@ -680,8 +680,7 @@ pub fn plan_adjusted(
     // A replan inside the step that planned the nominal foothold: its score and plan,
     // kept apart from `best` so that a foothold that does not move is never handed the
     // plan of one that does.
-    let mut kept: Option<(f64, CyclePlan)> = None;
-    let mut kept_accepted = false;
+    let mut kept: Option<(f64, bool, CyclePlan)> = None;
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
     'timings: for timing in &options {
@@ -718,9 +717,8 @@ pub fn plan_adjusted(
             };
             if f == original {
                 nominal_score = Some(score);
-                kept = Some((score, planned));
+                kept = Some((score, ok, planned));
                 if ok {
-                    kept_accepted = true;
                     break 'timings;
                 }
                 continue;
@@ -764,6 +762,7 @@ pub fn plan_adjusted(
     };
     // `best` never holds the nominal foothold (that is `kept`); an accepted nominal plan
     // wins over any candidate that was not accepted.
+    let kept_accepted = kept.as_ref().is_some_and(|k| k.1);
     let moved = best.filter(|b| b.1 || (gain(b.0) && !kept_accepted));
     match (moved, kept) {
         (Some((score, ok, f, plan)), _) => {
@@ -789,7 +788,7 @@ pub fn plan_adjusted(
             recovery.adjustments.push(record(Some(f), tried, reason));
             Ok(plan)
         }
-        (None, Some((score, plan))) => {
+        (None, Some((score, _, plan))) => {
             // A replan inside the step whose nominal foothold planned best (or within
             // MIN_GAIN_M of the best): kept, with its own plan.
             let reason = if cands.len() == 1 {
@@ -1054,14 +1053,14 @@ pub fn replan_after_touchdown(
     let mut plan = through(1.0);
     let (mut plans, mut share) = (1, 1.0);
     if !verified(&plan) {
+        // Bisection on [share, hi]: `share` is the largest lambda planned through so far.
         share = 0.0;
-        let (mut lo, mut hi) = (0.0, 1.0);
+        let mut hi = 1.0;
         for _ in 0..settings.touchdown_bisections {
-            let lambda = 0.5 * (lo + hi);
+            let lambda = 0.5 * (share + hi);
             let p = through(lambda);
             plans += 1;
             if let Some(mut found) = p.ok().filter(|p| p.report.verified) {
-                lo = lambda;
                 share = lambda;
                 // The walk's joins measure the plan against the state the robot is in.
                 found.requested_at = Some(TimedState {
