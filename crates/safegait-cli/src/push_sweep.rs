@@ -43,6 +43,11 @@ pub struct PushSweepArgs {
     /// Largest impulse tried (N s).
     #[arg(long, default_value_t = 500.0, value_name = "NS")]
     pub max_impulse: f64,
+    /// After the bisection, impulses tried below its boundary, evenly spaced from half of
+    /// it up to it: survival need not be monotone in the impulse, and a failure among them
+    /// moves the bisection below it (0..=100; 0: the bisection alone)
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub checks: usize,
     /// Write trials.csv (every bisection run), thresholds.csv, thresholds.svg (the
     /// thresholds by direction), push_sweep.json and index.html here.
     #[arg(long, value_name = "DIR")]
@@ -125,6 +130,15 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
             format!("must exceed the tolerance, got {}", args.max_impulse),
         ));
     }
+    if args.checks > 100 {
+        return Err(bad(
+            "--checks",
+            format!(
+                "the impulses checked below the threshold must number 0..=100, got {}",
+                args.checks
+            ),
+        ));
+    }
     if let Some(n) = args.times
         && !(1..=200).contains(&n)
     {
@@ -139,6 +153,7 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         initial_ns: (0.1 * mass).min(args.max_impulse),
         max_ns: args.max_impulse,
         tolerance_ns: args.tolerance,
+        checks: args.checks,
     };
     // The walk's error already says that it was learning the skill.
     let bank = match method {
@@ -216,7 +231,8 @@ pub fn run(args: PushSweepArgs) -> anyhow::Result<u8> {
         "time_s": time,
         "tolerance_Ns": args.tolerance,
         "max_impulse_Ns": args.max_impulse,
-        "criterion": "survived = did not fall and stopped on one foot",
+        "checks": args.checks,
+        "criterion": "survived = did not fall and stopped on one foot; the threshold is the largest impulse survived with every impulse checked below it, down to half of it, survived",
         "step_adjustment": scenario.step_adjustment.enabled,
         "directions": serde_json::Value::Object(dirs),
     });

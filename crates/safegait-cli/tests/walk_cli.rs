@@ -253,6 +253,46 @@ fn bad_scenarios_are_refused_before_any_simulation() {
 }
 
 #[test]
+fn push_sweep_checks_impulses_below_its_threshold() {
+    // coman-push pushed forward at 4.08 s: the bisection alone reports a threshold above a
+    // push that falls (survival is not monotone once feet move). With the checks, every
+    // impulse tried from half the threshold up to it survived, and one just above failed.
+    let sweep = |checks: &str| {
+        let out = safegait(&[
+            "push-sweep",
+            "coman-push",
+            "--json",
+            "--time",
+            "4.08",
+            "--directions",
+            "forward",
+            "--checks",
+            checks,
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        json(&out)
+    };
+    let (plain, checked) = (sweep("0"), sweep("10"));
+    assert_eq!(checked["checks"], 10);
+    let ns = |v: &serde_json::Value| v["directions"]["forward"]["closed_loop_Ns"].as_f64();
+    let (a, b) = (ns(&plain).expect("N s"), ns(&checked).expect("N s"));
+    assert!(b < a, "the checks found a fall below {a} N s: {b}");
+    let c = &checked["directions"]["forward"]["closed_loop"];
+    let trials = c["trials"].as_array().expect("trials");
+    let at = |t: &serde_json::Value| t["impulse_Ns"].as_f64().unwrap_or(f64::NAN);
+    let below: Vec<_> = trials
+        .iter()
+        .filter(|t| at(t) >= 0.5 * b - 1e-9 && at(t) <= b + 1e-9)
+        .collect();
+    assert!(below.len() >= 10, "{} trials checked", below.len());
+    assert!(below.iter().all(|t| t["survived"] == true));
+    // A fall the bisection alone did not see: below its threshold.
+    assert!(trials.iter().any(|t| t["survived"] == false && at(t) < a));
+    let failed = c["smallest_failed_Ns"].as_f64().expect("failed");
+    assert!(failed > b && failed - b <= 0.25 + 1e-9, "{b} .. {failed}");
+}
+
+#[test]
 fn push_sweep_reports_closed_and_open_loop_per_direction() {
     let out = safegait(&[
         "push-sweep",
@@ -359,6 +399,9 @@ fn push_sweep_reports_closed_and_open_loop_per_direction() {
     let out = safegait(&["push-sweep", "coman-push", "--directions", "up"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("--directions"), "{}", stderr(&out));
+    let out = safegait(&["push-sweep", "coman-push", "--checks", "101"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--checks"), "{}", stderr(&out));
 }
 
 #[test]

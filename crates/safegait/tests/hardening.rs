@@ -307,7 +307,7 @@ fn cases() -> Vec<Case> {
     ));
     c.push(input_case(
         r,
-        "double-support ratio outside [0.1, 0.4]",
+        "double-support ratio outside [0.1, 0.6]",
         rf,
         Some("gait.double_support_ratio"),
         true,

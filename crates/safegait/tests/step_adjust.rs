@@ -615,6 +615,10 @@ mod step_adjust {
             ("max_plans = 0", "step_adjustment.max_plans"),
             ("step_times_s = [0.1]", "step_adjustment.step_times_s"),
             ("step_times_s = [0.6, 9.0]", "step_adjustment.step_times_s"),
+            (
+                "double_support_ratios = [0.7]",
+                "step_adjustment.double_support_ratios",
+            ),
         ] {
             // The scenario's own `[step_adjustment]` replaced by the bad one.
             let own = text.split("[step_adjustment]").next().unwrap_or(text);
@@ -815,5 +819,173 @@ mod step_adjust {
             at.omega,
             back(at.omega)
         );
+    }
+
+    /// The built-in coman-push (its brake and `[step_adjustment]` kept) with
+    /// `double_support_ratios` replaced and its own push replaced by one of `impulse_ns`
+    /// at 4.4 s toward `direction`.
+    fn coman_push_ratios(ratios: &str, impulse_ns: f64, direction: &str) -> Scenario {
+        let text = safegait::walk::scenario::builtin_text("coman-push").expect("text");
+        let (head, tail) = text.split_at(text.find("[[push]]").expect("a push"));
+        let tail = &tail[tail.find("[brake]").expect("a brake")..];
+        let tail: String = tail
+            .lines()
+            .map(|l| match l.starts_with("double_support_ratios") {
+                true => format!("double_support_ratios = {ratios}\n"),
+                false => format!("{l}\n"),
+            })
+            .collect();
+        let file = format!(
+            "{head}[[push]]\ntime_s = 4.4\nimpulse_Ns = {impulse_ns}\ndirection = \"{direction}\"\n\n{tail}"
+        );
+        parse(&file)
+    }
+
+    #[test]
+    fn a_push_toward_the_stance_foot_steps_beside_the_dcm_and_waits_in_a_longer_double_support() {
+        // coman-push pushed left with 10.6 N s at 4.4 s, standing on the left foot: the DCM
+        // lands 1 cm inside the left sole's outer edge, and the right foot cannot cross over
+        // to take it. The decision puts the right foot beside the DCM at the narrowest
+        // step; the cycle replan at 4.8 s gives the next step a longer double support, in
+        // which the CoP carries the DCM over the right foot before the left one lifts.
+        let sc = coman_push_ratios("[0.5]", 10.6, "left");
+        assert_eq!(sc.step_adjustment.double_support_ratios, vec![0.5]);
+        let bank = GeneratorSet::lc_kmp(&sc).expect("skills");
+        let res = walk_with(&sc, &bank, Mode::ClosedLoop, true).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert_eq!(s.violation_max_dense, 0.0);
+        // The decision at the push: the right foot (window 5's `next`, foothold 7).
+        let a = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.trigger == "push_detected" && a.foothold == 7)
+            .expect("the push decision");
+        let p = a.adjusted.expect("the foot moved");
+        let at = res
+            .samples
+            .iter()
+            .find(|x| (x.t - a.time_s).abs() < 5e-4)
+            .expect("the sample of the decision");
+        // Beside the DCM along x (the DCM is inside the sole in x, so it stays there as
+        // predicted), at the narrowest step across from the left stance foot.
+        let stance = sc.footholds[6].position;
+        assert!(
+            (p[0] - at.dcm[0]).abs() < 5e-3,
+            "{p:?} against the DCM {:?}",
+            at.dcm
+        );
+        let narrowest = stance[1]
+            - sc.robot
+                .step_width_right_m
+                .max
+                .abs()
+                .min(sc.robot.step_width_right_m.min.abs());
+        assert!(
+            (p[1] - narrowest).abs() < 1e-9,
+            "{p:?}, narrowest {narrowest}"
+        );
+        // A cycle decision lengthened the double support, and its plan verified.
+        let longer = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.double_support_ratio == 0.5)
+            .expect("a longer double support");
+        assert_eq!(longer.original_double_support_ratio, 0.2);
+        let plan = s
+            .plan_details
+            .iter()
+            .rev()
+            .find(|p| p.cycle == longer.cycle)
+            .expect("its plan");
+        assert_eq!(plan.violation_max_dense, 0.0);
+        // Without the longer double support the same walk falls.
+        let without = coman_push_ratios("[]", 10.6, "left");
+        let res = walk_with(&without, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(res.summary.fell, "without a longer double support it falls");
+    }
+
+    #[test]
+    fn the_offered_timings_follow_eq_18_and_inside_the_step_only_land_sooner() {
+        use safegait::walk::StepTiming;
+        use safegait::walk::step_adjust::offered_timings;
+        let timing = |t: f64, r: f64| StepTiming {
+            step_time_s: t,
+            double_support_ratio: r,
+        };
+        let scheduled = timing(0.8, 0.2);
+        let settings = StepAdjustSettings {
+            step_times_s: vec![0.5, 0.4, 1.2],
+            double_support_ratios: vec![0.4],
+            ..StepAdjustSettings::default()
+        };
+        // Single support T (1 - r) (eq. 18); the fastest swing is the shortest one at the
+        // scheduled ratio: 0.4 s x 0.8 = 0.32 s. With the ratio 0.4, 0.5 s and 0.4 s steps
+        // would swing in 0.30 s and 0.24 s.
+        let mut expected = vec![scheduled];
+        expected.extend([0.5, 0.4, 1.2].map(|t| timing(t, 0.2)));
+        for t in [0.8, 0.5, 0.4, 1.2] {
+            if t * (1.0 - 0.4) >= 0.4 * (1.0 - 0.2) - 1e-12 {
+                expected.push(timing(t, 0.4));
+            }
+        }
+        assert_eq!(expected.len(), 6);
+        assert_eq!(offered_timings(scheduled, &settings, None), expected);
+        // Inside the step: touchdown T (1 - r / 2) after the window's start, the swing from
+        // the scheduled lift-off 0.8 x 0.2 / 2 = 0.08 s. Only the shorter steps that land
+        // sooner, two ticks ahead at least, with a swing no faster than 0.32 s: at 0.1 s the
+        // 0.5 s step (lands at 0.45 s, swings 0.37 s); the 0.4 s step would swing 0.28 s,
+        // the 1.2 s step lands later, and no other ratio is offered.
+        assert_eq!(
+            offered_timings(scheduled, &settings, Some(0.1)),
+            vec![scheduled, timing(0.5, 0.2)]
+        );
+        assert_eq!(
+            offered_timings(scheduled, &settings, Some(0.449)),
+            vec![scheduled]
+        );
+        let near = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).abs() < 1e-12 && a.1 == b.1;
+        assert!(near(
+            soonest_step(scheduled, &settings, Some(0.1)),
+            (0.45, 0.5)
+        ));
+        // A cycle replan starts a new step: the soonest is the 0.4 s step's 0.36 s.
+        assert!(near(soonest_step(scheduled, &settings, None), (0.36, 0.4)));
+    }
+
+    #[test]
+    fn a_target_across_the_narrowest_step_moves_beside_the_dcm_in_the_support_frame() {
+        use safegait::walk::step_adjust::beside_stance;
+        let sc = stairs_with("");
+        let robot = &sc.robot;
+        let mut footholds = sc.footholds.clone();
+        let k = 2;
+        for yaw in [0.0, 0.3, -0.4] {
+            footholds[k + 1].yaw = yaw;
+            let cur = footholds[k + 1];
+            let c = Vector2::new(cur.position[0], cur.position[1]);
+            // The support foot's axes, written out: along (cos, sin), across (-sin, cos).
+            let (sn, cs) = f64::sin_cos(yaw);
+            let world = |along: f64, across: f64| {
+                c + Vector2::new(cs * along - sn * across, sn * along + cs * across)
+            };
+            // The swing foot lies on the other side: offsets of sign `side`.
+            let side = if cur.side == Side::Left { -1.0 } else { 1.0 };
+            let narrow = robot
+                .step_width_right_m
+                .min
+                .abs()
+                .min(robot.step_width_right_m.max.abs());
+            let dcm = world(0.07, 0.02 * side);
+            // Beyond the narrowest step toward the support foot: the swing foot would cross.
+            let across = -0.03 * side;
+            assert!(across * side < narrow);
+            let t = beside_stance(robot, &footholds, k, world(0.2, across), dcm);
+            let e = t - world(0.07, across);
+            assert!(e.norm() < 1e-12, "yaw {yaw}: {t:?}");
+            // A target the swing foot can reach is not changed.
+            let fine = world(0.2, (narrow + 0.05) * side);
+            assert!((beside_stance(robot, &footholds, k, fine, dcm) - fine).norm() < 1e-15);
+        }
     }
 }

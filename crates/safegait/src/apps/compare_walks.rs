@@ -231,13 +231,16 @@ pub fn walk_method(
 /// The robustness probe of [`compare_walks`]: on a scenario with a push, the largest
 /// impulse of the scenario's first push (same time, same direction) each method survives,
 /// by the bisection of [`crate::walk::sweep`] (doubling from 2 N s up to 40 N s, then
-/// halving to a 0.25 N s bracket).
+/// halving to a 0.25 N s bracket). The bisection alone, without checks below it: every
+/// method walks with its footholds and timing fixed here, where a larger push does not
+/// find a recovery a smaller one missed.
 pub fn push_sweep_settings(time_s: f64) -> SweepSettings {
     SweepSettings {
         time_s,
         initial_ns: 2.0,
         max_ns: 40.0,
         tolerance_ns: 0.25,
+        checks: 0,
     }
 }
 

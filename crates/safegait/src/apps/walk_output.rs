@@ -181,6 +181,8 @@ pub fn adjustments_csv(result: &WalkResult) -> String {
     cols.extend([
         ("original_step_time_s", "s"),
         ("step_time_s", "s"),
+        ("original_double_support_ratio", "-"),
+        ("double_support_ratio", "-"),
         ("adjusted", "-"),
         ("candidates", "-"),
         ("ranked", "-"),
@@ -202,6 +204,8 @@ pub fn adjustments_csv(result: &WalkResult) -> String {
         row.extend([
             f(a.original_step_time_s, 3),
             f(a.step_time_s, 3),
+            f(a.original_double_support_ratio, 3),
+            f(a.double_support_ratio, 3),
             Cell::Bool(a.adjusted.is_some()),
             Cell::Int(a.candidates as i64),
             Cell::Int(a.ranked as i64),

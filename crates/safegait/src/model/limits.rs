@@ -21,8 +21,10 @@ pub const STEP_TIME_RANGE_S: Interval = Interval::new(0.4, 1.2);
 
 /// Double-support shares `T_d / T` a step may have (eq. 18; the paper uses 0.2). Below 0.1
 /// the first double support (`T_d / 2`) leaves a few milliseconds to move the CoP from one
-/// foot to the other; above 0.4 single support is shorter than both double supports.
-pub const DOUBLE_SUPPORT_RATIO_RANGE: Interval = Interval::new(0.1, 0.4);
+/// foot to the other; above 0.6 the swing takes less than 40 % of the step and less than
+/// two thirds of its double support. Gaits use 0.15-0.25; push recovery may wait longer on
+/// both feet (`[step_adjustment] double_support_ratios`, 0.5 on the stairs and coman-push).
+pub const DOUBLE_SUPPORT_RATIO_RANGE: Interval = Interval::new(0.1, 0.6);
 
 /// Gravity (m/s²): from the Moon's 1.6 to three times the Earth's.
 pub const GRAVITY_RANGE_MPS2: Interval = Interval::new(1.0, 30.0);

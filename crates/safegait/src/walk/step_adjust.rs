@@ -98,6 +98,15 @@ pub struct StepAdjustSettings {
     /// scheduled one, tried in this order after it (s; each is one more skill learned at
     /// the walk's start). Empty: the scheduled duration only.
     pub step_times_s: Vec<f64>,
+    /// Double-support ratios `T_d / T` (eq. 18) the decision may give that step besides the
+    /// scheduled one, each with the scheduled duration and with every one of
+    /// [`StepAdjustSettings::step_times_s`], tried after those in this order; a timing whose
+    /// single support is shorter than the shortest one of the step times at the scheduled
+    /// ratio (the robot's fastest swing) is not offered. A longer double support lets the
+    /// CoP carry the DCM from one foot to the other before a foot lifts: a push toward the
+    /// stance foot leaves the DCM over the stance foot at the touchdown ([`beside_stance`]).
+    /// Empty: the scheduled ratio only.
+    pub double_support_ratios: Vec<f64>,
     /// After the touchdown on a window's `next` foothold and before the window's end, a
     /// measured DCM outside the band replans the window through the measured state
     /// ([`replan_after_touchdown`]; its rows from that time on, footholds as they are).
@@ -119,6 +128,7 @@ impl Default for StepAdjustSettings {
             grid_m: 0.025,
             max_plans: 1,
             step_times_s: Vec::new(),
+            double_support_ratios: Vec::new(),
             replan_after_touchdown: true,
             touchdown_bisections: 2,
             regions: Vec::new(),
@@ -145,6 +155,11 @@ pub struct StepAdjustment {
     pub original_step_time_s: f64,
     /// Duration of the step onto the foothold used (s; [`StepAdjustSettings::step_times_s`]).
     pub step_time_s: f64,
+    /// Double-support ratio of the step onto the foothold before the decision.
+    pub original_double_support_ratio: f64,
+    /// Double-support ratio of the step onto the foothold used
+    /// ([`StepAdjustSettings::double_support_ratios`]).
+    pub double_support_ratio: f64,
     /// Candidates planned (the nominal one included).
     pub candidates: usize,
     /// Candidate footholds ranked (within reach and on allowed ground, the nominal one
@@ -429,6 +444,48 @@ pub fn nearest_allowed(
     allowed_at(robot, footholds, k, settings, l)
 }
 
+/// The ranking target of a push toward the stance foot: when `target` lies across the
+/// narrowest step toward the support foot `footholds[k + 1]` (the DCM-offset rule asks the
+/// swing foot to cross over, which the step limits of eq. 6 forbid), this step cannot take
+/// the DCM. The swing foot then goes beside the DCM instead: the target's offset along
+/// the support foot becomes that of `touchdown_dcm`, the DCM predicted at the touchdown
+/// ([`Prediction::touchdown_dcm`]), and its lateral offset is kept (the clamp to the
+/// limits, [`nearest_allowed`], puts it at the narrowest step). The double support that
+/// follows then holds the DCM between the feet, and a longer one
+/// ([`StepAdjustSettings::double_support_ratios`]) can carry it over the new foot before
+/// the stance foot lifts. Kept on the nominal step's line, a foot landing ahead left the
+/// DCM behind the hull of both soles: coman-push pushed left with 10.6 N s at 4.4 s fell at
+/// 4.80 s with the foot at the nominal 0.2 m step and stops with it beside the DCM
+/// (docs/method.md section 15). Otherwise `target` unchanged.
+pub fn beside_stance(
+    robot: &Robot,
+    footholds: &[Foothold],
+    k: usize,
+    target: Vector2<f64>,
+    touchdown_dcm: Vector2<f64>,
+) -> Vector2<f64> {
+    let Some(cur) = footholds.get(k + 1) else {
+        return target;
+    };
+    let c = cur.pos().xy();
+    let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
+    let along = |v: Vector2<f64>| (v - c).x * ax[0] + (v - c).y * ax[1];
+    let across = |v: Vector2<f64>| (v - c).x * ay[0] + (v - c).y * ay[1];
+    let sy = robot.step_width(cur.side);
+    let ly = across(target);
+    // The narrowest step is the lateral limit nearest the support foot.
+    let crosses = if sy.max.abs() < sy.min.abs() {
+        ly > sy.max
+    } else {
+        ly < sy.min
+    };
+    if !crosses {
+        return target;
+    }
+    let lx = along(touchdown_dcm);
+    Vector2::new(c.x + lx * ax[0] + ly * ay[0], c.y + lx * ax[1] + ly * ay[1])
+}
+
 /// The foothold at offset `l` (m, along and across the support foot `footholds[k + 1]`)
 /// for `footholds[k + 2]`, when it is allowed: at the height of the stepping region that
 /// holds its sole (the nominal height without regions), with both steps of the window
@@ -440,11 +497,7 @@ fn allowed_at(
     settings: &StepAdjustSettings,
     l: [f64; 2],
 ) -> Option<Vector3<f64>> {
-    let (prev, cur, nom) = (
-        footholds.get(k)?,
-        footholds.get(k + 1)?,
-        footholds.get(k + 2)?,
-    );
+    let (cur, nom) = (footholds.get(k + 1)?, footholds.get(k + 2)?);
     let (c, n) = (cur.pos(), nom.pos());
     let [ax, ay] = [0, 1].map(|axis| axis_direction(cur.yaw, axis));
     let xy = Vector2::new(
@@ -461,14 +514,24 @@ fn allowed_at(
             .z_m
     };
     let p = Vector3::new(xy.x, xy.y, z);
+    ((p - n).norm() > 1e-12 && within_reach(robot, footholds, k, p)).then_some(p)
+}
+
+/// Both steps of window `k` within reach ([`check_reach`]) with `p` as its `next` foothold.
+fn within_reach(robot: &Robot, footholds: &[Foothold], k: usize, p: Vector3<f64>) -> bool {
+    let (Some(prev), Some(cur), Some(nom)) =
+        (footholds.get(k), footholds.get(k + 1), footholds.get(k + 2))
+    else {
+        return false;
+    };
     let window = Footholds {
         previous: prev.pos(),
-        current: c,
+        current: cur.pos(),
         next: p,
         support: cur.side,
         yaw: [prev.yaw, cur.yaw, nom.yaw],
     };
-    ((p - n).norm() > 1e-12 && check_reach(robot, &window).is_ok()).then_some(p)
+    check_reach(robot, &window).is_ok()
 }
 
 fn sole_at(robot: &Robot, f: &Foothold, p: Vector3<f64>) -> Foot {
@@ -484,14 +547,18 @@ fn arr(p: Vector3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
 }
 
-/// The step timings a decision may give the step onto `footholds[k + 2]`: the scheduled
-/// one first, then [`StepAdjustSettings::step_times_s`] (with the scheduled DS ratio) in
-/// file order. With a replan inside the step (`after` = its `tau`) the window keeps its
-/// phase clock, so another timing moves the touchdown of a swing that lifted off at the
-/// scheduled time: only timings whose touchdown is still ahead, and whose swing (scheduled
-/// lift-off to that touchdown) is no shorter than the shortest single support of the
-/// timings offered (the robot's fastest swing, as the step times given declare it).
-fn timings(
+/// The step timings a decision may give a step scheduled as `scheduled`, without repeats:
+/// the scheduled one first, then [`StepAdjustSettings::step_times_s`] (with the scheduled
+/// DS ratio) in file order, then [`StepAdjustSettings::double_support_ratios`] (with the
+/// scheduled duration and each step time) whose single support is no shorter than the
+/// shortest single support of the step times (the robot's fastest swing, as the step
+/// times given declare it). With a replan inside the step (`after` = its `tau`) the window
+/// keeps its phase clock, so another timing moves the touchdown of a swing that lifted off
+/// at the scheduled time: only step times whose touchdown is still ahead and sooner than
+/// the scheduled one, and whose swing (scheduled lift-off to that touchdown) is no faster
+/// than the fastest swing; no other ratio ([`offered`]). With `after = None` these are
+/// also the skills a walk learns for push recovery ([`Scenario::timings`]).
+pub fn offered_timings(
     scheduled: StepTiming,
     settings: &StepAdjustSettings,
     after: Option<f64>,
@@ -505,8 +572,19 @@ fn timings(
     out
 }
 
-/// [`timings`] in file order, repeats included, without allocating (the fall check asks
-/// every tick).
+/// [`offered_timings`] in file order, repeats included, without allocating (the fall check asks
+/// every tick): the scheduled timing, [`StepAdjustSettings::step_times_s`] at the scheduled
+/// ratio, then each of [`StepAdjustSettings::double_support_ratios`] with the scheduled
+/// duration and each step time, those whose single support is at least the fastest swing.
+///
+/// Inside the step (`after`) only step times that land sooner than the scheduled one, two
+/// ticks ahead at least, and whose swing from the scheduled lift-off is no faster than the
+/// fastest swing: the step-time gate asks for another timing only when the scheduled
+/// touchdown is too late to capture the state in one step. Other double-support ratios
+/// are for a cycle replan, which starts a new step: inside the step they would only move
+/// the touchdown a little sooner than the shorter steps do (the stairs' 0.7 s step at 0.5
+/// lands at 0.525 s, the 0.5 s step at 0.45 s), and planning them too raised the p99 of a
+/// decision from 8.8 to 12.2 ms with no threshold changed (docs/performance.md).
 fn offered(
     scheduled: StepTiming,
     settings: &StepAdjustSettings,
@@ -516,22 +594,43 @@ fn offered(
         step_time_s: t,
         double_support_ratio: scheduled.double_support_ratio,
     };
-    let single = |p: PhaseTimes| p.step_time - p.ds_time;
+    let single = |t: &StepTiming| {
+        let p = PhaseTimes::of_timing(t);
+        p.step_time - p.ds_time
+    };
     let fastest_swing = settings
         .step_times_s
         .iter()
-        .map(|&t| single(PhaseTimes::of_timing(&with(t))))
-        .fold(single(PhaseTimes::of_timing(&scheduled)), f64::min);
+        .map(|&t| single(&with(t)))
+        .fold(single(&scheduled), f64::min);
     let lift_off = 0.5 * PhaseTimes::of_timing(&scheduled).ds_time;
+    let scheduled_td = PhaseTimes::of_timing(&scheduled).touchdown();
+    let durations =
+        move || std::iter::once(scheduled.step_time_s).chain(settings.step_times_s.iter().copied());
+    let ratios = settings
+        .double_support_ratios
+        .iter()
+        .filter(move |_| after.is_none())
+        .flat_map(move |&r| {
+            durations().map(move |t| StepTiming {
+                step_time_s: t,
+                double_support_ratio: r,
+            })
+        })
+        .filter(move |t| single(t) >= fastest_swing - 1e-9);
     let others = settings
         .step_times_s
         .iter()
         .map(move |&t| with(t))
         .filter(move |t| {
             let td = PhaseTimes::of_timing(t).touchdown();
-            after.is_none_or(|tau| td > tau + 2.0 * TICK_S && td - lift_off >= fastest_swing - 1e-9)
+            after.is_none_or(|tau| {
+                td > tau + 2.0 * TICK_S
+                    && td < scheduled_td
+                    && td - lift_off >= fastest_swing - 1e-9
+            })
         });
-    std::iter::once(scheduled).chain(others)
+    std::iter::once(scheduled).chain(others).chain(ratios)
 }
 
 /// The step the walk could still take soonest, for the fall check
@@ -661,12 +760,15 @@ pub fn plan_adjusted(
     let options = match prediction {
         // The scheduled step can capture the state: no other step time is needed.
         Some(pr) if after.is_some() && pr.scheduled_captures => vec![original.timing],
-        _ => timings(original.timing, settings, after),
+        _ => offered_timings(original.timing, settings, after),
     };
     let mut cands = candidates(&sc.robot, footholds, k, settings);
-    // The nominal position is a candidate too, except with the scheduled timing of a cycle
-    // replan, whose plan was made first.
-    if nominal.is_none() || options.len() > 1 {
+    // The nominal position is a candidate too when it is within reach (a moved support
+    // foot can leave it out of reach), except with the scheduled timing of a cycle replan,
+    // whose plan was made first.
+    if (nominal.is_none() || options.len() > 1)
+        && within_reach(&sc.robot, footholds, k, original.pos())
+    {
         cands.push(original.pos());
     }
     let planned_first = |p: &Vector3<f64>, t: &StepTiming| {
@@ -687,7 +789,8 @@ pub fn plan_adjusted(
         let target = match prediction {
             Some(pr) => {
                 let td = PhaseTimes::of_timing(timing).touchdown();
-                pr.target(original.pos(), td)
+                let target = pr.target(original.pos(), td);
+                beside_stance(&sc.robot, footholds, k, target, pr.touchdown_dcm(td))
             }
             None => original.pos().xy(),
         };
@@ -755,6 +858,8 @@ pub fn plan_adjusted(
         adjusted: adjusted.map(|f| f.position),
         original_step_time_s: original.timing.step_time_s,
         step_time_s: adjusted.unwrap_or(original).timing.step_time_s,
+        original_double_support_ratio: original.timing.double_support_ratio,
+        double_support_ratio: adjusted.unwrap_or(original).timing.double_support_ratio,
         candidates: tried,
         ranked,
         search_ms: t0.elapsed().as_secs_f64() * 1e3,
@@ -768,14 +873,20 @@ pub fn plan_adjusted(
         (Some((score, ok, f, plan)), _) => {
             footholds[k + 2] = f;
             let moved = (f.pos() - original.pos()).norm();
-            let timing = if f.timing == original.timing {
-                String::new()
-            } else {
-                format!(
+            let (now, was) = (f.timing, original.timing);
+            let mut timing = String::new();
+            if now.step_time_s != was.step_time_s {
+                timing += &format!(
                     ", step time {} s instead of {} s",
-                    f.timing.step_time_s, original.timing.step_time_s
-                )
-            };
+                    now.step_time_s, was.step_time_s
+                );
+            }
+            if now.double_support_ratio != was.double_support_ratio {
+                timing += &format!(
+                    ", double-support ratio {} instead of {}",
+                    now.double_support_ratio, was.double_support_ratio
+                );
+            }
             let reason = format!(
                 "{why}; moved {moved:.3} m{timing} to the {} ({})",
                 if ok {

@@ -6,8 +6,12 @@
 //! of the time). A trial **survives** when the robot does not fall and stops on one foot.
 //! The impulse is doubled from `initial_ns` until a trial fails (or `max_ns` is reached),
 //! then the interval is halved until it is narrower than `tolerance_ns`. Survival need not
-//! be monotone in the impulse; the result is the boundary the bisection found, with every
-//! trial listed.
+//! be monotone in the impulse (a recovery that moves a foot or changes a step's timing can
+//! fail at one push and succeed at a larger one), so `checks` impulses evenly spaced from
+//! half the boundary found up to it are tried too: a failure among them becomes the new
+//! upper end, the bisection resumes below it, and the check is repeated below the new
+//! boundary. The result is the largest impulse survived with every tried impulse below it
+//! down to half of it survived, with every trial listed.
 
 use serde::Serialize;
 
@@ -33,6 +37,9 @@ pub struct SweepSettings {
     pub max_ns: f64,
     /// Width of the final bracket (N s).
     pub tolerance_ns: f64,
+    /// Impulses tried below the bisection's boundary, evenly spaced from half of it up to
+    /// it (module documentation); 0: the bisection alone.
+    pub checks: usize,
 }
 
 /// One trial.
@@ -91,13 +98,15 @@ pub fn capture_ceilings(
 /// [`capture_ceilings`] with the soonest step push recovery may take
 /// ([`soonest_touchdowns`]: the first touchdown at the earliest of the
 /// step times of `[step_adjustment] step_times_s`, later steps at the shortest of them),
-/// as the fall check of such a walk uses it. `None` without other step times.
+/// as the fall check of such a walk uses it. `None` without other step timings
+/// (`step_times_s` or `double_support_ratios`).
 pub fn soonest_step_ceilings(
     scenario: &Scenario,
     walker: &Walker<'_>,
     direction: PushDirection,
 ) -> Option<[f64; 3]> {
-    if scenario.step_adjustment.step_times_s.is_empty() {
+    let settings = &scenario.step_adjustment;
+    if settings.step_times_s.is_empty() && settings.double_support_ratios.is_empty() {
         return None;
     }
     ceilings(scenario, walker, direction, true)
@@ -250,13 +259,35 @@ pub fn sweep_direction(
         }
         hi = (2.0 * hi).min(settings.max_ns);
     }
-    while hi - lo > settings.tolerance_ns {
-        let mid = 0.5 * (lo + hi);
-        if trial(mid, &mut trials) {
-            lo = mid;
-        } else {
-            hi = mid;
+    loop {
+        while hi - lo > settings.tolerance_ns {
+            let mid = 0.5 * (lo + hi);
+            if trial(mid, &mut trials) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
+        // Below the boundary, from half of it up (a trial already survived is not rerun).
+        let n = settings.checks;
+        let below = (0..n).map(|i| lo * (0.5 + 0.5 * i as f64 / n as f64));
+        let mut failed = None;
+        for j in below.filter(|&j| j > 0.0) {
+            let known = trials
+                .iter()
+                .any(|t: &Trial| t.survived && (t.impulse_ns - j).abs() < 1e-12);
+            if !known && !trial(j, &mut trials) {
+                failed = Some(j);
+                break;
+            }
+        }
+        let Some(j) = failed else { break };
+        hi = j;
+        lo = trials
+            .iter()
+            .filter(|t| t.survived && t.impulse_ns < j)
+            .map(|t| t.impulse_ns)
+            .fold(0.0, f64::max);
     }
     Ok(DirectionSweep {
         largest_survived_ns: lo,

@@ -48,6 +48,7 @@ pub(super) struct StepAdjustTable {
     pub(super) grid_m: Option<f64>,
     pub(super) max_plans: Option<usize>,
     pub(super) step_times_s: Option<Vec<f64>>,
+    pub(super) double_support_ratios: Option<Vec<f64>>,
     pub(super) replan_after_touchdown: Option<bool>,
     pub(super) touchdown_bisections: Option<usize>,
 }

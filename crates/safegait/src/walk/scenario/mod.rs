@@ -26,7 +26,7 @@ use crate::sim::controller::Gains;
 use crate::sim::push::Push;
 
 use super::footsteps::{Foothold, StepTiming};
-use super::step_adjust::StepAdjustSettings;
+use super::step_adjust::{StepAdjustSettings, offered_timings};
 use file::{Loc, ScenarioFile};
 
 /// Names of the built-in scenarios.
@@ -260,8 +260,9 @@ impl Scenario {
     }
 
     /// The distinct step timings of the walk, in order of first use by a plan, then those
-    /// push recovery may give a step (`[step_adjustment] step_times_s`, with each DS ratio
-    /// of the walk).
+    /// push recovery may give a step (`[step_adjustment] step_times_s` and
+    /// `double_support_ratios`, [`offered_timings`] of each timing of
+    /// the walk at a cycle replan).
     pub fn timings(&self) -> Vec<StepTiming> {
         let mut out: Vec<StepTiming> = Vec::new();
         for f in self.footholds.iter().skip(2) {
@@ -269,13 +270,9 @@ impl Scenario {
                 out.push(f.timing);
             }
         }
-        let ratios: Vec<f64> = out.iter().map(|t| t.double_support_ratio).collect();
-        for &step_time_s in &self.step_adjustment.step_times_s {
-            for &double_support_ratio in &ratios {
-                let t = StepTiming {
-                    step_time_s,
-                    double_support_ratio,
-                };
+        let walk = out.clone();
+        for scheduled in walk {
+            for t in offered_timings(scheduled, &self.step_adjustment, None) {
                 if !out.contains(&t) {
                     out.push(t);
                 }

@@ -9,8 +9,8 @@ use super::super::footsteps::Foothold;
 use super::super::step_adjust::{StepAdjustSettings, SteppingRegion};
 use super::file::{Loc, ScenarioFile, counted, ranged};
 use crate::model::limits::{
-    COORDINATE_RANGE_M, DCM_BAND_RANGE_M, GRID_RANGE_M, MAX_PLANS, STEP_TIME_RANGE_S,
-    TOUCHDOWN_BISECTIONS,
+    COORDINATE_RANGE_M, DCM_BAND_RANGE_M, DOUBLE_SUPPORT_RATIO_RANGE, GRID_RANGE_M, MAX_PLANS,
+    STEP_TIME_RANGE_S, TOUCHDOWN_BISECTIONS,
 };
 
 /// Height difference below which a foothold stands on a region's surface (m).
@@ -142,6 +142,21 @@ pub(super) fn step_adjustment(
                 .map(|&x| in_range("step_times_s", x, STEP_TIME_RANGE_S, "s", "a step duration"))
                 .collect::<Result<Vec<_>, _>>()?,
             None => d.step_times_s,
+        },
+        double_support_ratios: match &t.double_support_ratios {
+            Some(v) => v
+                .iter()
+                .map(|&x| {
+                    in_range(
+                        "double_support_ratios",
+                        x,
+                        DOUBLE_SUPPORT_RATIO_RANGE,
+                        "",
+                        "a double-support ratio",
+                    )
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+            None => d.double_support_ratios,
         },
         replan_after_touchdown: t.replan_after_touchdown.unwrap_or(d.replan_after_touchdown),
         touchdown_bisections: t
