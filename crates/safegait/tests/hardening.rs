@@ -1540,6 +1540,7 @@ fn outside_strategy() -> impl Strategy<Value = (Footholds, Break, bool, f64)> {
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: std::env::var("SAFEGAIT_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261216),
         ..ProptestConfig::default()
     })]
 

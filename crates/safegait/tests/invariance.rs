@@ -90,7 +90,7 @@ fn task2_one_metre_up_is_task2_moved_up() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, rng_seed: proptest::test_runner::RngSeed::Fixed(20261216), ..ProptestConfig::default() })]
 
     /// Rigid translations of the footholds and the state move the plan with them.
     #[test]

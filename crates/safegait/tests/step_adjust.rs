@@ -988,4 +988,39 @@ mod step_adjust {
             assert!((beside_stance(robot, &footholds, k, fine, dcm) - fine).norm() < 1e-15);
         }
     }
+
+    #[test]
+    fn a_cycle_decision_whose_best_scoring_plan_falls_takes_one_the_simulation_survives() {
+        // The stairs pushed left with 24.3 N s at 0.953 s, standing on the left foot: the
+        // right foot goes beside the DCM. At the cycle replan (1.4 s) no plan starts at the
+        // measured state; the best-scoring one (a 0.4 s step) falls, and the plan with the
+        // longer double support, simulated next, stops.
+        let push = "[[push]]\ntime_s = 0.953\nimpulse_Ns = 24.3\ndirection = \"left\"\n";
+        let with = stairs_with(push);
+        assert!(with.step_adjustment.choose_by_simulation, "on by default");
+        let bank = GeneratorSet::lc_kmp(&with).expect("skills");
+        let res = walk_with(&with, &bank, Mode::ClosedLoop, false).expect("walk");
+        let s = &res.summary;
+        assert!(!s.fell && s.stopped, "{:?}", s.fall_reason);
+        assert_eq!(s.violation_max_dense, 0.0);
+        let chosen = s
+            .step_adjustments
+            .iter()
+            .find(|a| a.trigger == "cycle" && a.reason.contains("simulated"))
+            .expect("a decision made by simulation");
+        assert_eq!(chosen.double_support_ratio, 0.5, "{chosen:?}");
+        // Without the simulation the same walk takes the best-scoring plan and falls.
+        let text = format!(
+            "{push}\n[step_adjustment]\nstep_times_s = [0.5, 0.4]\ndouble_support_ratios = [0.5]\nchoose_by_simulation = false\n"
+        );
+        let without = stairs_with(&text);
+        let res = walk_with(&without, &bank, Mode::ClosedLoop, false).expect("walk");
+        assert!(res.summary.fell, "without the simulation it falls");
+        assert!(
+            res.summary
+                .step_adjustments
+                .iter()
+                .all(|a| !a.reason.contains("simulated"))
+        );
+    }
 }

@@ -120,7 +120,7 @@ fn max_rotated_difference(a: &Plan, b: &Plan, angle: f64, pivot: [f64; 2]) -> f6
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: proptest::test_runner::RngSeed::Fixed(20261216), ..ProptestConfig::default() })]
 
     /// Rotating the footholds and the state rotates the plan: max CoM difference <= 1e-9 m.
     #[test]

@@ -205,6 +205,7 @@ pub fn bench_push_replans(
                 "push_detected",
                 s.push.time_s,
                 &mut recovery,
+                None,
             );
             adjusted.push(t0.elapsed().as_secs_f64() * 1e3);
             drop(d);

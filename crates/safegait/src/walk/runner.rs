@@ -23,8 +23,8 @@ use super::generators::GeneratorSet;
 use super::horizon::{CyclePlan, plan_cycle};
 use super::scenario::{Scenario, StartState, TICK_S};
 use super::step_adjust::{
-    Criterion, PlanContext, Recovery, StepAdjustment, plan_adjusted, replan_after_touchdown,
-    replan_in_step, soonest_touchdowns,
+    Criterion, PlanContext, Recovery, StepAdjustment, Survives, plan_adjusted,
+    replan_after_touchdown, replan_in_step, soonest_touchdowns,
 };
 use crate::plan::{GeneratorError, Outcome};
 
@@ -663,9 +663,14 @@ impl<'a> Walker<'a> {
             || self.scenario.brake_time_s.is_some_and(|b| b <= t + 1e-9);
         let planned = if self.adjusting() {
             let ctx = self.plan_context();
-            plan_adjusted(
+            // The decision may ask the simulation which of its plans survives; it borrows the
+            // walker, so the footholds and the record are decided apart and put back.
+            let mut footholds = self.footholds.clone();
+            let mut recovery = std::mem::take(&mut self.recovery);
+            let survives = |p: &CyclePlan, f: &[Foothold]| !self.falls_with(p, f);
+            let planned = plan_adjusted(
                 &ctx,
-                &mut self.footholds,
+                &mut footholds,
                 k,
                 Some(state),
                 t,
@@ -674,8 +679,15 @@ impl<'a> Walker<'a> {
                 Criterion::Capturable,
                 "cycle",
                 t,
-                &mut self.recovery,
-            )
+                &mut recovery,
+                ctx.scenario
+                    .step_adjustment
+                    .choose_by_simulation
+                    .then_some(&survives as Survives<'_>),
+            );
+            self.footholds = footholds;
+            self.recovery = recovery;
+            planned
         } else {
             plan_cycle(
                 self.generators,

@@ -111,6 +111,11 @@ pub struct StepAdjustSettings {
     /// measured DCM outside the band replans the window through the measured state
     /// ([`replan_after_touchdown`]; its rows from that time on, footholds as they are).
     pub replan_after_touchdown: bool,
+    /// A cycle decision none of whose plans starts at the measured state simulates its
+    /// choice (the best-scoring plan) to the end of the walk; when the robot falls with it,
+    /// the other plans are simulated in the order of their scores, the nominal one among
+    /// them, and the first the robot survives is taken ([`plan_adjusted`]).
+    pub choose_by_simulation: bool,
     /// When no plan passes through the measured state after a touchdown: bisections for
     /// the largest share `lambda` of the way from the plan's state to the measured one
     /// that a plan can pass through (each at most one more plan; 0: the measured state
@@ -130,6 +135,7 @@ impl Default for StepAdjustSettings {
             step_times_s: Vec::new(),
             double_support_ratios: Vec::new(),
             replan_after_touchdown: true,
+            choose_by_simulation: true,
             touchdown_bisections: 2,
             regions: Vec::new(),
         }
@@ -190,6 +196,10 @@ impl Recovery {
         self.replanned_window != Some(start_tick)
     }
 }
+
+/// Whether the robot survives the rest of the walk with a plan on footholds (the walk's
+/// simulation, [`plan_adjusted`]'s tie-breaker among plans that are not capturable).
+pub type Survives<'f> = &'f dyn Fn(&CyclePlan, &[Foothold]) -> bool;
 
 /// What a plan of the walk needs besides its footholds.
 pub struct PlanContext<'s> {
@@ -688,6 +698,14 @@ pub fn soonest_touchdowns(
 ///   and the best [`StepAdjustSettings::max_plans`] are planned. The first accepted plan
 ///   wins; when none is, the best-scoring one if it beats the nominal plan's score (when
 ///   that was planned). `footholds[k + 2]` moves there.
+/// - with `survives` (the walk's simulation of the rest of the walk; cycle replans only,
+///   [`StepAdjustSettings::choose_by_simulation`]), a choice that was not accepted and with
+///   which the robot falls gives way to the first of the other planned candidates, in the
+///   order of their scores and the nominal foothold among them, with which it does not.
+///   The score (how far the closest safe plan starts from the measured state) does not
+///   say which plan the robot can follow: stairs pushed left with 24.3 N s at 0.953 s chose
+///   a 0.4 s step (closest safe plan 5.6 cm away) and fell, where the plan with the longer
+///   double support (7.0 cm away) stops.
 ///
 /// Every decision is recorded in `recovery` (trigger `trigger`, walk time `time_s`). When
 /// nothing beats the nominal foothold it stays (the walk then executes the closest safe
@@ -705,6 +723,7 @@ pub fn plan_adjusted(
     trigger: &str,
     time_s: f64,
     recovery: &mut Recovery,
+    survives: Option<Survives<'_>>,
 ) -> Result<CyclePlan, CycleFailure> {
     let sc = ctx.scenario;
     let settings = &sc.step_adjustment;
@@ -783,6 +802,8 @@ pub fn plan_adjusted(
     // kept apart from `best` so that a foothold that does not move is never handed the
     // plan of one that does.
     let mut kept: Option<(f64, bool, CyclePlan)> = None;
+    // With `survives`, every planned candidate that was not accepted: score, foothold, plan.
+    let mut alternatives: Vec<(f64, Foothold, CyclePlan)> = Vec::new();
     let mut nominal_score = nominal.as_ref().and_then(|n| n.1);
     let mut tried = usize::from(nominal.is_some());
     'timings: for timing in &options {
@@ -830,6 +851,9 @@ pub fn plan_adjusted(
                 best = Some((score, true, f, planned));
                 break 'timings;
             }
+            if survives.is_some() {
+                alternatives.push((score, f, planned.clone()));
+            }
             if best.as_ref().is_none_or(|b| score < b.0) {
                 best = Some((score, false, f, planned));
             }
@@ -868,7 +892,54 @@ pub fn plan_adjusted(
     // `best` never holds the nominal foothold (that is `kept`); an accepted nominal plan
     // wins over any candidate that was not accepted.
     let kept_accepted = kept.as_ref().is_some_and(|k| k.1);
-    let moved = best.filter(|b| b.1 || (gain(b.0) && !kept_accepted));
+    let mut moved = best.filter(|b| b.1 || (gain(b.0) && !kept_accepted));
+    let mut simulated = String::new();
+    if let (Some(survives), Criterion::Capturable) = (survives, criterion) {
+        let nominal_plan = match &nominal {
+            Some((Ok(p), _)) if !matches!(p.outcome, Outcome::Planned) => Some(p),
+            _ => None,
+        };
+        let mut falls = |f: Foothold, p: &CyclePlan| {
+            footholds[k + 2] = f;
+            let fell = !survives(p, footholds);
+            footholds[k + 2] = original;
+            fell
+        };
+        let chosen_falls = match &moved {
+            Some((_, ok, f, p)) => !ok && falls(*f, p),
+            None => nominal_plan.is_some_and(|p| falls(original, p)),
+        };
+        if chosen_falls {
+            // The others in the order of their scores, the nominal foothold among them.
+            let chosen = moved.as_ref().map(|m| m.2);
+            let mut order: Vec<(f64, Option<usize>)> = alternatives
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| Some(a.1) != chosen)
+                .map(|(i, a)| (a.0, Some(i)))
+                .collect();
+            if chosen.is_some() && nominal_plan.is_some() {
+                order.push((nominal_score.unwrap_or(f64::INFINITY), None));
+            }
+            order.sort_by(|a, b| a.0.total_cmp(&b.0));
+            for (score, i) in order {
+                let survived = match i {
+                    Some(i) => !falls(alternatives[i].1, &alternatives[i].2),
+                    None => nominal_plan.is_some_and(|p| !falls(original, p)),
+                };
+                if survived {
+                    moved = i.map(|i| {
+                        let (s, f, p) = alternatives.swap_remove(i);
+                        (s, false, f, p)
+                    });
+                    simulated = format!(
+                        "; simulated to the end of the walk, the best-scoring plan falls and this one (score {score:.4} m) does not"
+                    );
+                    break;
+                }
+            }
+        }
+    }
     match (moved, kept) {
         (Some((score, ok, f, plan)), _) => {
             footholds[k + 2] = f;
@@ -888,11 +959,13 @@ pub fn plan_adjusted(
                 );
             }
             let reason = format!(
-                "{why}; moved {moved:.3} m{timing} to the {} ({})",
+                "{why}; moved {moved:.3} m{timing} to the {} ({}){simulated}",
                 if ok {
                     "best-ranked accepted foothold"
-                } else {
+                } else if simulated.is_empty() {
                     "best-scoring planned foothold"
+                } else {
+                    "planned foothold"
                 },
                 criterion.describe(score)
             );
@@ -919,7 +992,7 @@ pub fn plan_adjusted(
         }
         (None, None) => {
             let reason = format!(
-                "{why}; none of the {} planned of {} candidate footholds within reach{where_}{} does better",
+                "{why}; none of the {} planned of {} candidate footholds within reach{where_}{} does better{simulated}",
                 tried - with_nominal,
                 cands.len(),
                 if options.len() > 1 {
@@ -1051,6 +1124,7 @@ pub fn replan_in_step(
         "push_detected",
         push.time_s,
         recovery,
+        None,
     )
     .ok()
     .map(|p| (p, before))

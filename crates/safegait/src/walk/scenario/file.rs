@@ -50,6 +50,7 @@ pub(super) struct StepAdjustTable {
     pub(super) step_times_s: Option<Vec<f64>>,
     pub(super) double_support_ratios: Option<Vec<f64>>,
     pub(super) replan_after_touchdown: Option<bool>,
+    pub(super) choose_by_simulation: Option<bool>,
     pub(super) touchdown_bisections: Option<usize>,
 }
 

@@ -159,6 +159,7 @@ pub(super) fn step_adjustment(
             None => d.double_support_ratios,
         },
         replan_after_touchdown: t.replan_after_touchdown.unwrap_or(d.replan_after_touchdown),
+        choose_by_simulation: t.choose_by_simulation.unwrap_or(d.choose_by_simulation),
         touchdown_bisections: t
             .touchdown_bisections
             .map(|n| {
