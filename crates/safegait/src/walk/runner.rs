@@ -577,6 +577,7 @@ impl<'a> Walker<'a> {
             if let Some(a) = self.recovery.adjustments.get_mut(decided) {
                 a.adjusted = None;
                 a.step_time_s = a.original_step_time_s;
+                a.double_support_ratio = a.original_double_support_ratio;
                 a.reason.push_str(
                     "; the robot falls with that replan and not with the active plan: the active plan goes on",
                 );

@@ -699,7 +699,9 @@ pub fn soonest_touchdowns(
 ///   wins; when none is, the best-scoring one if it beats the nominal plan's score (when
 ///   that was planned). `footholds[k + 2]` moves there.
 /// - with `survives` (the walk's simulation of the rest of the walk; cycle replans only,
-///   [`StepAdjustSettings::choose_by_simulation`]), a choice that was not accepted and with
+///   [`StepAdjustSettings::choose_by_simulation`]: for the replan inside the step, which
+///   has the runner's own "never worse than the active plan" test, it changed no push
+///   threshold and no random-phase walk), a choice that was not accepted and with
 ///   which the robot falls gives way to the first of the other planned candidates, in the
 ///   order of their scores and the nominal foothold among them, with which it does not.
 ///   The score (how far the closest safe plan starts from the measured state) does not
