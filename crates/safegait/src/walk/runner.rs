@@ -332,6 +332,48 @@ pub struct Walker<'a> {
     recovery: Recovery,
 }
 
+/// A copy of a walk's simulated state, to simulate the rest of the walk from
+/// ([`Walker::falls_with`]).
+#[derive(Clone, Copy)]
+struct Lookahead<'a> {
+    scenario: &'a Scenario,
+    generators: &'a GeneratorSet,
+    vhip: Vhip,
+    state: VhipState,
+    last_input: Option<VhipInput>,
+    tick: u64,
+}
+
+impl Lookahead<'_> {
+    /// Whether the robot falls when `plan` is executed from this state on `footholds`: the
+    /// rest of the walk, replanning from each plan's state at T (the open loop, so no
+    /// look-ahead inside the look-ahead), without the pushes still to come.
+    fn falls_with(&self, plan: &CyclePlan, footholds: &[Foothold]) -> bool {
+        let mut w = Walker {
+            scenario: self.scenario,
+            generators: self.generators,
+            mode: Mode::OpenLoop,
+            vhip: self.vhip,
+            state: self.state,
+            last_input: self.last_input,
+            tick: self.tick,
+            plans: vec![plan.clone()],
+            events: Vec::new(),
+            pushes: Vec::new(),
+            next_push: 0,
+            applied: Vec::new(),
+            record: false,
+            samples: Vec::new(),
+            metrics: Metrics::default(),
+            end: None,
+            footholds: footholds.to_vec(),
+            recovery: Recovery::default(),
+        };
+        while w.step() {}
+        matches!(w.end, Some((_, End::Fell(_))))
+    }
+}
+
 fn distance_outside(iv: Interval, v: f64) -> f64 {
     if v < iv.min {
         iv.min - v
@@ -664,14 +706,12 @@ impl<'a> Walker<'a> {
             || self.scenario.brake_time_s.is_some_and(|b| b <= t + 1e-9);
         let planned = if self.adjusting() {
             let ctx = self.plan_context();
-            // The decision may ask the simulation which of its plans survives; it borrows the
-            // walker, so the footholds and the record are decided apart and put back.
-            let mut footholds = self.footholds.clone();
-            let mut recovery = std::mem::take(&mut self.recovery);
-            let survives = |p: &CyclePlan, f: &[Foothold]| !self.falls_with(p, f);
-            let planned = plan_adjusted(
+            // The decision may ask the simulation which of its plans the robot survives.
+            let look = self.lookahead();
+            let survives = |p: &CyclePlan, f: &[Foothold]| !look.falls_with(p, f);
+            plan_adjusted(
                 &ctx,
-                &mut footholds,
+                &mut self.footholds,
                 k,
                 Some(state),
                 t,
@@ -680,15 +720,12 @@ impl<'a> Walker<'a> {
                 Criterion::Capturable,
                 "cycle",
                 t,
-                &mut recovery,
+                &mut self.recovery,
                 ctx.scenario
                     .step_adjustment
                     .choose_by_simulation
                     .then_some(&survives as Survives<'_>),
-            );
-            self.footholds = footholds;
-            self.recovery = recovery;
-            planned
+            )
         } else {
             plan_cycle(
                 self.generators,
@@ -790,32 +827,22 @@ impl<'a> Walker<'a> {
         (kept, true)
     }
 
-    /// Whether the robot falls when `plan` is executed from the current simulated state on
-    /// `footholds`: the rest of the walk, replanning from each plan's state at T (the open
-    /// loop, so no look-ahead inside the look-ahead), without the pushes still to come.
+    /// [`Lookahead::falls_with`] from the current simulated state.
     fn falls_with(&self, plan: &CyclePlan, footholds: &[Foothold]) -> bool {
-        let mut w = Walker {
+        self.lookahead().falls_with(plan, footholds)
+    }
+
+    /// What [`Walker::falls_with`] simulates from: the simulated state now, apart from the
+    /// walker, so a decision can simulate while the walker's footholds are being decided.
+    fn lookahead(&self) -> Lookahead<'a> {
+        Lookahead {
             scenario: self.scenario,
             generators: self.generators,
-            mode: Mode::OpenLoop,
             vhip: self.vhip,
             state: self.state,
             last_input: self.last_input,
             tick: self.tick,
-            plans: vec![plan.clone()],
-            events: Vec::new(),
-            pushes: Vec::new(),
-            next_push: 0,
-            applied: Vec::new(),
-            record: false,
-            samples: Vec::new(),
-            metrics: Metrics::default(),
-            end: None,
-            footholds: footholds.to_vec(),
-            recovery: Recovery::default(),
-        };
-        while w.step() {}
-        matches!(w.end, Some((_, End::Fell(_))))
+        }
     }
 
     /// Advance one tick. Returns false once the walk has ended.
