@@ -294,6 +294,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<u8> {
             p.median_ratio,
             p.p99_ratio
         );
+        outln!(
+            "QP of the plan handed over (medians, deterministic): fixed footholds {} GI iterations and {} rows, with step adjustment {} and {}",
+            p.fixed_qp_iterations_median,
+            p.fixed_rows_median,
+            p.adjusted_qp_iterations_median,
+            p.adjusted_rows_median
+        );
         if let Some(a) = &p.after_touchdown_ms {
             outln!(
                 "\nreplan after the touchdown ({} states after a touchdown with the DCM outside the band x {} repeats; plans per replan, bisections included: median {})\n| replan (ms) | median | p95 | p99 | max |\n|---|---|---|---|---|",

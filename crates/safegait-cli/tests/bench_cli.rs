@@ -51,4 +51,16 @@ fn bench_reports_the_control_loop_and_no_allocations() {
     assert_eq!(v["allocations_per_replan"], 0.0);
     assert_eq!(l["allocations_max"], 0);
     assert!(l["allocations_first"].as_u64().is_some_and(|n| n > 0));
+    // The push-replan series: the QP of each replan as counts (a plan solved from a cold
+    // start needs at least one iteration per row it activates, and rows to activate).
+    let p = &v["push_replan"];
+    assert!(p["requests"].as_u64().is_some_and(|n| n > 0), "{p}");
+    for key in [
+        "fixed_qp_iterations_median",
+        "adjusted_qp_iterations_median",
+        "fixed_rows_median",
+        "adjusted_rows_median",
+    ] {
+        assert!(p[key].as_f64().is_some_and(|x| x >= 1.0), "{key}: {p}");
+    }
 }

@@ -42,6 +42,17 @@ pub struct PushReplanBench {
     pub p99_ratio: f64,
     /// Plans per decision (median).
     pub plans_median: f64,
+    /// Goldfarb-Idnani iterations of the fixed-foothold replan (median over the requests;
+    /// deterministic, unlike the times: how hard its QP is).
+    pub fixed_qp_iterations_median: f64,
+    /// Goldfarb-Idnani iterations of the plan the decision with step adjustment hands over
+    /// (median over the requests; with one plan per decision in the median, the cost of
+    /// the decision's QP against the fixed one's).
+    pub adjusted_qp_iterations_median: f64,
+    /// Rows that entered the fixed-foothold replan's QP (median over the requests).
+    pub fixed_rows_median: f64,
+    /// Rows that entered the QP of the plan the decision hands over (median).
+    pub adjusted_rows_median: f64,
     /// Candidate footholds ranked per decision (median).
     pub ranked_median: f64,
     /// Requests whose decision moved the foothold.
@@ -173,6 +184,14 @@ pub fn bench_push_replans(
     };
     let (mut fixed, mut adjusted, mut plans, mut ranked) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    // Iterations and rows of the fixed and of the adjusted plan, per request.
+    let mut qp: [[Vec<f64>; 2]; 2] = Default::default();
+    let mut count = |k: usize, p: &Result<CyclePlan, _>| {
+        if let Ok(p) = p {
+            qp[k][0].push(p.stats.qp_iterations as f64);
+            qp[k][1].push(p.stats.rows_in_qp as f64);
+        }
+    };
     let mut moved = 0;
     for s in &states {
         let a = &s.active;
@@ -208,6 +227,10 @@ pub fn bench_push_replans(
                 None,
             );
             adjusted.push(t0.elapsed().as_secs_f64() * 1e3);
+            if r == 0 {
+                count(0, &f);
+                count(1, &d);
+            }
             drop(d);
             if r == 0
                 && let Some(adj) = recovery.adjustments.first()
@@ -258,6 +281,10 @@ pub fn bench_push_replans(
         fixed_ms,
         adjusted_ms,
         plans_median: Summary::of(&plans).median,
+        fixed_qp_iterations_median: Summary::of(&qp[0][0]).median,
+        adjusted_qp_iterations_median: Summary::of(&qp[1][0]).median,
+        fixed_rows_median: Summary::of(&qp[0][1]).median,
+        adjusted_rows_median: Summary::of(&qp[1][1]).median,
         ranked_median: Summary::of(&ranked).median,
         moved,
         touchdown_requests: touchdowns.len(),

@@ -66,10 +66,22 @@ impl GeneratorSet {
     /// capture region is planned from the nearest capturable one (the closest safe plan)
     /// rather than refused.
     pub fn lc_kmp(scenario: &Scenario) -> Result<GeneratorSet, WalkError> {
-        let settings = PlannerSettings {
-            project_uncapturable_state: true,
-            ..PlannerSettings::default()
-        };
+        Self::lc_kmp_with(
+            scenario,
+            PlannerSettings {
+                project_uncapturable_state: true,
+                ..PlannerSettings::default()
+            },
+        )
+    }
+
+    /// [`GeneratorSet::lc_kmp`] with the planner's `settings` (the walk's own have
+    /// `project_uncapturable_state` on; a search setting changes what a plan costs, not
+    /// the plan).
+    pub fn lc_kmp_with(
+        scenario: &Scenario,
+        settings: PlannerSettings,
+    ) -> Result<GeneratorSet, WalkError> {
         // The demonstrations for the scenario's robot at its own step time.
         let for_robot = scenario
             .demos

@@ -16,7 +16,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::constraints::{ConstraintSpec, Constraints, Phase};
 use crate::model::{Eta, Footholds, InputError, Interval, PlanRequest, Robot, TimedState, vhip};
 use crate::plan::{
-    GeneratorError, Outcome, PlanError, Trajectory, Verification, verify_trajectory,
+    GeneratorError, Outcome, PlanError, SolveStats, Trajectory, Verification, verify_trajectory,
 };
 
 use super::footsteps::Foothold;
@@ -34,6 +34,8 @@ pub struct CyclePlan {
     pub footholds: Footholds,
     /// Verification of the plan (the planner's report for LC-KMP, else the runner's).
     pub report: Verification,
+    /// What solving took (rows, active rows, QP iterations), as the generator reported it.
+    pub stats: SolveStats,
     /// Desired points `(t, eta)`.
     pub desired: Vec<(f64, Eta)>,
     /// Cycle number k (plans footholds k, k+1, k+2).
@@ -211,6 +213,7 @@ pub fn plan_cycle_through(
         constraints,
         footholds: request.footholds,
         report,
+        stats: g.stats,
         desired: g.desired,
         cycle: k,
         start_s,
