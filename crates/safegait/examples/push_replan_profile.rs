@@ -15,11 +15,11 @@
 //! Instruction counts of the replans alone (the learning and the walk to the push
 //! excluded): `valgrind --tool=callgrind --toggle-collect='*replay*'
 //! target/release/examples/push_replan_profile 30 forward decision 10`.
+use safegait::apps::bench_push::{PushedState, pushed_state};
 use safegait::plan::PlannerSettings;
 use safegait::sim::push::{Push, PushDirection, PushSize};
 use safegait::walk::horizon::{CyclePlan, plan_cycle};
-use safegait::walk::runner::{Mode, Walker};
-use safegait::walk::step_adjust::{PlanContext, PushReplan, Recovery, detect_push, plan_adjusted};
+use safegait::walk::step_adjust::{PlanContext, PushReplan, Recovery, plan_adjusted};
 use safegait::walk::{Foothold, GeneratorSet, Scenario};
 use std::time::Instant;
 
@@ -67,20 +67,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         size: PushSize::ImpulseNs(impulse),
         direction,
     };
-    let mut walker = Walker::new(&scenario, &generators, Mode::ClosedLoop, false)?;
-    walker.set_future_pushes(vec![push]);
-    let mut pushed = None;
-    while pushed.is_none() && !walker.finished() && walker.time_s() < push.time_s + 1.0 {
-        if walker.time_s() > push.time_s
-            && let Some(active) = walker.active_plan()
-            && let Some(p) = detect_push(&scenario, active, walker.tick(), &walker.measured_state())
-        {
-            pushed = Some((walker.footholds().to_vec(), active.clone(), p));
-            break;
-        }
-        walker.step();
-    }
-    let Some((footholds, active, replan)) = pushed else {
+    let Some(PushedState {
+        footholds,
+        active,
+        push: replan,
+    }) = pushed_state(&scenario, &generators, push)?
+    else {
         return Err("the push was not detected before the touchdown".into());
     };
     let ctx = PlanContext {

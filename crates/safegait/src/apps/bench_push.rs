@@ -113,16 +113,19 @@ fn touchdown_state(
 }
 
 /// A detected push: the walk's footholds and active plan at that tick, and the replan.
-struct PushedState {
-    footholds: Vec<Foothold>,
-    active: CyclePlan,
-    push: PushReplan,
+pub struct PushedState {
+    /// The walk's footholds at the detection.
+    pub footholds: Vec<Foothold>,
+    /// The plan the walk was following.
+    pub active: CyclePlan,
+    /// The replan push detection asks for ([`detect_push`]).
+    pub push: PushReplan,
 }
 
 /// Walk `scenario` in closed loop with `push` and step until push detection fires (within
 /// 1 s of the push; a push too small to leave the band, or one after the touchdown, gives
 /// no request).
-fn pushed_state(
+pub fn pushed_state(
     scenario: &Scenario,
     generators: &GeneratorSet,
     push: Push,
